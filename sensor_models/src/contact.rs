@@ -1,0 +1,192 @@
+//! [`Contact`]: everything a sensor model knows about one touch, in the pad's own frame.
+//!
+//! The pad frame: origin at the centre of the undeformed sensing surface, +z the pad's outward
+//! normal (from the pad toward the object), x and y in the surface plane. Units are SI.
+//! No physics-engine type appears here, so the models can be driven by closed-form test
+//! contacts as easily as by the rapier grasp scene.
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+
+use crate::geometry::Shape;
+
+/// One finger's contact with a rigid indentor.
+///
+/// The indentor's *relief* (its surface height above its own lowest point, seen along the pad
+/// normal) is what deforms the pad; how far it sinks in is not given here, because each sensor
+/// finds that from [`Contact::normal_force`] through its own contact stiffness.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Contact {
+    /// The indentor solid, in its body frame (m).
+    pub shape: Shape,
+    /// Pose of the indentor's body frame in the pad frame. Only the in-plane position and the
+    /// orientation matter: the height along the pad normal is fixed by the touch itself.
+    pub pose: Isometry3<f64>,
+    /// Normal force pressing the indentor into the pad (N, >= 0; 0 means not touching).
+    pub normal_force: f64,
+    /// Tangential force the indentor exerts on the pad surface, along pad x and y (N).
+    pub tangential_force: [f64; 2],
+    /// In-plane displacement of the indentor relative to the pad since first contact (m).
+    pub slip: [f64; 2],
+    /// Whether the indentor is sliding on the pad (gross slip) rather than sticking.
+    pub sliding: bool,
+}
+
+impl Contact {
+    /// A contact of `shape`, rotated by `orientation` (body -> pad) and centred over
+    /// `center` (pad x, y in m), pressed with `normal_force` (N); no tangential load.
+    pub fn pressed(
+        shape: Shape,
+        orientation: UnitQuaternion<f64>,
+        center: [f64; 2],
+        normal_force: f64,
+    ) -> Self {
+        let pose = Isometry3::from_parts(Translation3::new(center[0], center[1], 0.0), orientation);
+        Self {
+            shape,
+            pose,
+            normal_force,
+            tangential_force: [0.0; 2],
+            slip: [0.0; 2],
+            sliding: false,
+        }
+    }
+
+    /// The same contact with another normal force (N).
+    pub fn with_force(mut self, normal_force: f64) -> Self {
+        self.normal_force = normal_force;
+        self
+    }
+
+    /// Whether the indentor presses on the pad at all.
+    pub fn is_touching(&self) -> bool {
+        self.normal_force > 0.0
+    }
+
+    /// A sampler of the indentor's relief over the pad, built once per contact.
+    pub fn relief(&self) -> Relief<'_> {
+        let inv = self.pose.inverse();
+        let dir = inv.rotation * Vector3::z();
+        // Lowest point along the pad normal: the support point in -z, in the pad frame.
+        let lowest = self.pose * self.shape.support_point(&(-dir));
+        Relief { contact: self, inv, dir, lowest_z: lowest.z }
+    }
+}
+
+/// The indentor's relief: height of its surface above its own lowest point (m), sampled along
+/// lines parallel to the pad normal.
+#[derive(Debug)]
+pub struct Relief<'a> {
+    contact: &'a Contact,
+    inv: Isometry3<f64>,
+    dir: Vector3<f64>,
+    lowest_z: f64,
+}
+
+impl Relief<'_> {
+    /// Height (m) of the indentor's surface above its lowest point at pad position (x, y);
+    /// `f64::INFINITY` where the line along the pad normal misses the indentor.
+    pub fn at(&self, x: f64, y: f64) -> f64 {
+        // Start the line well below the solid and walk up the pad normal.
+        let start_z = self.lowest_z - 1.0;
+        let o = self.inv * nalgebra::Point3::new(x, y, start_z);
+        match self.contact.shape.first_entry(&o.coords, &self.dir) {
+            Some(t) => (start_z + t - self.lowest_z).max(0.0),
+            None => f64::INFINITY,
+        }
+    }
+
+    /// The relief sampled at every cell centre of `grid`, row-major (`ny` rows of `nx`).
+    pub fn sample(&self, grid: &Grid) -> Vec<f64> {
+        let mut out = Vec::with_capacity(grid.nx * grid.ny);
+        for j in 0..grid.ny {
+            let y = grid.y(j);
+            for i in 0..grid.nx {
+                out.push(self.at(grid.x(i), y));
+            }
+        }
+        out
+    }
+}
+
+/// A regular grid of square-or-rectangular cells centred on the pad origin.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Grid {
+    /// Cells along x.
+    pub nx: usize,
+    /// Cells along y.
+    pub ny: usize,
+    /// Cell width along x (m).
+    pub dx: f64,
+    /// Cell height along y (m).
+    pub dy: f64,
+}
+
+impl Grid {
+    /// A grid of `nx` x `ny` cells covering `width` x `height` (m), centred on the origin.
+    pub fn covering(width: f64, height: f64, nx: usize, ny: usize) -> Self {
+        Self { nx, ny, dx: width / nx as f64, dy: height / ny as f64 }
+    }
+
+    /// Centre x of column `i` (m).
+    pub fn x(&self, i: usize) -> f64 {
+        (i as f64 + 0.5) * self.dx - 0.5 * self.nx as f64 * self.dx
+    }
+
+    /// Centre y of row `j` (m).
+    pub fn y(&self, j: usize) -> f64 {
+        (j as f64 + 0.5) * self.dy - 0.5 * self.ny as f64 * self.dy
+    }
+
+    /// Area of one cell (m^2).
+    pub fn cell_area(&self) -> f64 {
+        self.dx * self.dy
+    }
+
+    /// Number of cells.
+    pub fn len(&self) -> usize {
+        self.nx * self.ny
+    }
+
+    /// Whether the grid has no cells.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::FRAC_PI_2;
+
+    #[test]
+    fn sphere_relief_is_its_cap() {
+        let c = Contact::pressed(Shape::Sphere { radius: 0.005 }, UnitQuaternion::identity(), [0.001, 0.0], 1.0);
+        let r = c.relief();
+        assert!(r.at(0.001, 0.0).abs() < 1e-12);
+        let expect = 0.005 - (0.005f64.powi(2) - 0.003f64.powi(2)).sqrt();
+        assert!((r.at(0.004, 0.0) - expect).abs() < 1e-12);
+        assert!(r.at(0.007, 0.0).is_infinite());
+    }
+
+    #[test]
+    fn a_cylinder_on_its_side_has_a_line_of_lowest_points() {
+        // Body z (the axis) turned onto pad x.
+        let rot = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), FRAC_PI_2);
+        let c = Contact::pressed(Shape::Cylinder { radius: 0.004, half_length: 0.015 }, rot, [0.0, 0.0], 1.0);
+        let r = c.relief();
+        for x in [-0.01, 0.0, 0.012] {
+            assert!(r.at(x, 0.0).abs() < 1e-9, "x = {x}: {}", r.at(x, 0.0));
+        }
+        assert!(r.at(0.0, 0.002) > 0.0);
+        assert!(r.at(0.02, 0.0).is_infinite());
+    }
+
+    #[test]
+    fn grid_centres_are_symmetric() {
+        let g = Grid::covering(0.024, 0.032, 12, 16);
+        assert!((g.x(0) + g.x(11)).abs() < 1e-15);
+        assert!((g.y(0) + 0.015).abs() < 1e-15);
+        assert!((g.cell_area() - 4e-6).abs() < 1e-18);
+    }
+}
