@@ -1,1 +1,433 @@
-//! (being written)
+//! Contact mechanics of the sensors' elastic skins, shared by the three models.
+//!
+//! Two limits of an elastic layer pressed by a rigid indentor (Johnson, *Contact Mechanics*,
+//! 1985; SENSOR_FACTS.md):
+//! - [`WinklerLayer`], a thin layer on a rigid backing, or a lattice whose cells deform on
+//!   their own: a bed of springs, `p = k (d - h)` where it touches. A sphere gives `F ~ d^2`,
+//!   a flat punch `F ~ d`.
+//! - [`HalfSpace`], a thick soft gel: the Boussinesq (normal) and Cerruti (tangential)
+//!   surface kernels, with the frictionless normal contact solved exactly on a grid by the
+//!   load-controlled conjugate-gradient method of Polonsky and Keer (Wear 231, 1999), the
+//!   convolutions done by FFT. A sphere gives Hertz, `F ~ d^(3/2)`; the imprint spreads
+//!   beyond the contact (sink-in), as a real gel does.
+//!
+//! Grids are row-major, `ny` rows of `nx` cells, as [`Grid`] samples them. Relief values of
+//! `f64::INFINITY` mark cells the indentor does not cover; they never touch.
+
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+use rustfft::num_complex::Complex64;
+use rustfft::{Fft, FftPlanner};
+
+use crate::contact::Grid;
+
+/// Pressure field and approach of a solved contact.
+#[derive(Debug, Clone)]
+pub struct ContactSolution {
+    /// Approach of the rigid indentor into the undeformed surface (m).
+    pub approach: f64,
+    /// Contact pressure on each cell (Pa), row-major.
+    pub pressure: Vec<f64>,
+}
+
+/// A bed of independent springs: a thin layer on a rigid backing (the Winkler foundation).
+#[derive(Debug, Clone, Copy)]
+pub struct WinklerLayer {
+    /// Foundation modulus: pressure per unit compression (Pa/m = N/m^3); for a layer of
+    /// thickness `t` and (constrained) modulus `E`, `E / t`.
+    pub modulus: f64,
+}
+
+impl WinklerLayer {
+    /// Normal force (N) when the indentor of `relief` has approached by `approach` (m).
+    pub fn force_at(&self, relief: &[f64], cell_area: f64, approach: f64) -> f64 {
+        let s: f64 = relief.iter().map(|&h| (approach - h).max(0.0)).sum();
+        self.modulus * cell_area * s
+    }
+
+    /// Solves for the approach that carries `force` (N) and the resulting pressure.
+    ///
+    /// Exact: the force is piecewise linear in the approach, so the root is found on the
+    /// sorted reliefs. A relief that covers no cell gives zero pressure.
+    pub fn solve(&self, relief: &[f64], cell_area: f64, force: f64) -> ContactSolution {
+        let mut sorted: Vec<f64> = relief.iter().copied().filter(|h| h.is_finite()).collect();
+        if force <= 0.0 || sorted.is_empty() {
+            return ContactSolution { approach: 0.0, pressure: vec![0.0; relief.len()] };
+        }
+        sorted.sort_by(f64::total_cmp);
+        let target = force / (self.modulus * cell_area); // sum of (d - h_i) over touching cells
+        let mut sum_h = 0.0;
+        let mut approach = f64::INFINITY;
+        for (k, &h) in sorted.iter().enumerate() {
+            sum_h += h;
+            let n = (k + 1) as f64;
+            // With cells 0..=k touching, d = (target + sum_h) / n; valid if below the next relief.
+            let d = (target + sum_h) / n;
+            let next = sorted.get(k + 1).copied().unwrap_or(f64::INFINITY);
+            if d <= next {
+                approach = d;
+                break;
+            }
+        }
+        let pressure = relief.iter().map(|&h| self.modulus * (approach - h).max(0.0)).collect();
+        ContactSolution { approach, pressure }
+    }
+}
+
+/// Surface displacements of a half-space, each a row-major grid (m).
+#[derive(Debug, Clone)]
+pub struct SurfaceDisplacement {
+    /// Normal displacement, positive into the solid (depression).
+    pub uz: Vec<f64>,
+    /// In-plane displacement along x.
+    pub ux: Vec<f64>,
+    /// In-plane displacement along y.
+    pub uy: Vec<f64>,
+}
+
+/// A 2-D FFT over a `(2 ny) x (2 nx)` zero-padded buffer, for linear convolution on an
+/// `ny x nx` grid.
+struct Fft2 {
+    w: usize,
+    h: usize,
+    row_fwd: Arc<dyn Fft<f64>>,
+    row_inv: Arc<dyn Fft<f64>>,
+    col_fwd: Arc<dyn Fft<f64>>,
+    col_inv: Arc<dyn Fft<f64>>,
+}
+
+impl Fft2 {
+    fn new(w: usize, h: usize) -> Self {
+        let mut p = FftPlanner::new();
+        Self {
+            w,
+            h,
+            row_fwd: p.plan_fft_forward(w),
+            row_inv: p.plan_fft_inverse(w),
+            col_fwd: p.plan_fft_forward(h),
+            col_inv: p.plan_fft_inverse(h),
+        }
+    }
+
+    fn run(&self, buf: &mut [Complex64], inverse: bool) {
+        let (row, col) = if inverse { (&self.row_inv, &self.col_inv) } else { (&self.row_fwd, &self.col_fwd) };
+        row.process(buf);
+        let mut column = vec![Complex64::default(); self.h];
+        for x in 0..self.w {
+            for y in 0..self.h {
+                column[y] = buf[y * self.w + x];
+            }
+            col.process(&mut column);
+            for y in 0..self.h {
+                buf[y * self.w + x] = column[y];
+            }
+        }
+        if inverse {
+            let s = 1.0 / (self.w * self.h) as f64;
+            buf.iter_mut().for_each(|c| *c *= s);
+        }
+    }
+}
+
+/// `ln(v + sqrt(u^2 + v^2))`, stable for negative v.
+fn ln_v_plus_r(u: f64, v: f64) -> f64 {
+    let r = u.hypot(v);
+    if v >= 0.0 { (v + r).ln() } else { (u * u / (r - v)).ln() }
+}
+
+/// Primitives `P(u, v)` whose mixed second derivative is the kernel named; the integral of the
+/// kernel over a cell is the usual four-corner difference of `P`.
+mod prim {
+    use super::*;
+    /// d2/du dv = 1 / r: u ln(v + r) + v ln(u + r)
+    pub(super) fn inv_r(u: f64, v: f64) -> f64 {
+        u_ln(u, v) + u_ln(v, u)
+    }
+    fn u_ln(u: f64, v: f64) -> f64 {
+        if u == 0.0 { 0.0 } else { u * ln_v_plus_r(u, v) }
+    }
+    /// d2/du dv = u^2 / r^3
+    pub(super) fn u2_r3(u: f64, v: f64) -> f64 {
+        u_ln(v, u)
+    }
+    /// d2/du dv = u v / r^3
+    pub(super) fn uv_r3(u: f64, v: f64) -> f64 {
+        -u.hypot(v)
+    }
+    /// d2/du dv = u / r^2
+    pub(super) fn u_r2(u: f64, v: f64) -> f64 {
+        let a = if u == 0.0 { 0.0 } else { u * (v / u).atan() };
+        let r2 = u * u + v * v;
+        let b = if v == 0.0 || r2 == 0.0 { 0.0 } else { 0.5 * v * r2.ln() };
+        a + b
+    }
+}
+
+/// Integral over the cell `[-a, a] x [-b, b]` of `k(x - x', y - y')`, for the field point
+/// (x, y), from the kernel's primitive.
+fn cell_integral(p: fn(f64, f64) -> f64, x: f64, y: f64, a: f64, b: f64) -> f64 {
+    p(x + a, y + b) - p(x - a, y + b) - p(x + a, y - b) + p(x - a, y - b)
+}
+
+/// An elastic half-space sampled on a grid: surface kernels, normal contact solver and the
+/// surface displacement field of given tractions.
+pub struct HalfSpace {
+    grid: Grid,
+    fft: Fft2,
+    /// Kernel spectra: [normal->uz, shear_x->ux, shear_y->uy, shear_x->uy (= shear_y->ux),
+    /// normal->ux (= shear_x->uz up to sign), normal->uy].
+    spectra: [Vec<Complex64>; 6],
+}
+
+impl std::fmt::Debug for HalfSpace {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("HalfSpace").field("grid", &self.grid).finish_non_exhaustive()
+    }
+}
+
+/// Outcome of the iterative normal-contact solve.
+#[derive(Debug, Clone)]
+pub struct HalfSpaceSolution {
+    /// Pressure and approach.
+    pub contact: ContactSolution,
+    /// Normal surface displacement produced by that pressure (m, positive into the gel).
+    pub uz: Vec<f64>,
+    /// Conjugate-gradient iterations used.
+    pub iterations: usize,
+}
+
+impl HalfSpace {
+    /// A half-space of Young's modulus `youngs` (Pa) and Poisson ratio `poisson` on `grid`.
+    pub fn new(grid: Grid, youngs: f64, poisson: f64) -> Self {
+        let (w, h) = (2 * grid.nx, 2 * grid.ny);
+        let fft = Fft2::new(w, h);
+        let nu = poisson;
+        let shear_mod = youngs / (2.0 * (1.0 + nu));
+        let (a, b) = (0.5 * grid.dx, 0.5 * grid.dy);
+        // Coefficients of the Boussinesq and Cerruti point-load solutions (Johnson 3.19, 3.86).
+        let c_nn = (1.0 - nu * nu) / (PI * youngs);
+        let c_tt_r = (1.0 - nu) / (2.0 * PI * shear_mod);
+        let c_tt_u2 = nu / (2.0 * PI * shear_mod);
+        let c_couple = -(1.0 - 2.0 * nu) / (4.0 * PI * shear_mod);
+        let mut spatial: [Vec<Complex64>; 6] = std::array::from_fn(|_| vec![Complex64::default(); w * h]);
+        for iy in 0..h {
+            // Offsets -(ny-1)..=(ny-1) wrap around; the offset of +-ny is never read.
+            let oy = if iy < grid.ny { iy as f64 } else if iy > grid.ny { iy as f64 - h as f64 } else { continue };
+            for ix in 0..w {
+                let ox = if ix < grid.nx { ix as f64 } else if ix > grid.nx { ix as f64 - w as f64 } else { continue };
+                let (x, y) = (ox * grid.dx, oy * grid.dy);
+                let i_r = cell_integral(prim::inv_r, x, y, a, b);
+                // u^2/r^3 along x, and its mirror along y (swap the roles of x and y).
+                let i_xx = cell_integral(prim::u2_r3, x, y, a, b);
+                let i_yy = cell_integral(|u, v| prim::u2_r3(v, u), x, y, a, b);
+                let i_xy = cell_integral(prim::uv_r3, x, y, a, b);
+                let i_x = cell_integral(prim::u_r2, x, y, a, b);
+                let i_y = cell_integral(|u, v| prim::u_r2(v, u), x, y, a, b);
+                let k = iy * w + ix;
+                spatial[0][k].re = c_nn * i_r;
+                spatial[1][k].re = c_tt_r * i_r + c_tt_u2 * i_xx;
+                spatial[2][k].re = c_tt_r * i_r + c_tt_u2 * i_yy;
+                spatial[3][k].re = c_tt_u2 * i_xy;
+                spatial[4][k].re = c_couple * i_x;
+                spatial[5][k].re = c_couple * i_y;
+            }
+        }
+        for s in spatial.iter_mut() {
+            fft.run(s, false);
+        }
+        Self { grid, fft, spectra: spatial }
+    }
+
+    /// The grid this half-space is sampled on.
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+
+    fn spectrum_of(&self, field: &[f64]) -> Vec<Complex64> {
+        let (w, nx) = (self.fft.w, self.grid.nx);
+        let mut buf = vec![Complex64::default(); w * self.fft.h];
+        for j in 0..self.grid.ny {
+            for i in 0..nx {
+                buf[j * w + i].re = field[j * nx + i];
+            }
+        }
+        self.fft.run(&mut buf, false);
+        buf
+    }
+
+    /// Inverse transform of `sum_k kernel_k * field_k` (spectra), cropped to the grid.
+    fn combine(&self, terms: &[(usize, f64, &[Complex64])]) -> Vec<f64> {
+        let mut acc = vec![Complex64::default(); terms[0].2.len()];
+        for &(kernel, sign, spec) in terms {
+            for ((a, k), s) in acc.iter_mut().zip(&self.spectra[kernel]).zip(spec) {
+                *a += k * s * sign;
+            }
+        }
+        self.fft.run(&mut acc, true);
+        let (w, nx) = (self.fft.w, self.grid.nx);
+        let mut out = Vec::with_capacity(self.grid.len());
+        for j in 0..self.grid.ny {
+            out.extend(acc[j * w..j * w + nx].iter().map(|c| c.re));
+        }
+        out
+    }
+
+    /// Normal displacement (m, into the solid) under the pressure field `p` (Pa).
+    pub fn normal_displacement(&self, p: &[f64]) -> Vec<f64> {
+        let s = self.spectrum_of(p);
+        self.combine(&[(0, 1.0, &s)])
+    }
+
+    /// All three surface displacements under pressure `p` and tangential tractions `qx`, `qy`
+    /// (Pa; the traction the indentor applies to the surface).
+    pub fn displacement(&self, p: &[f64], qx: &[f64], qy: &[f64]) -> SurfaceDisplacement {
+        let (sp, sx, sy) = (self.spectrum_of(p), self.spectrum_of(qx), self.spectrum_of(qy));
+        // Cerruti: a tangential load along x lifts the surface ahead of it,
+        // u_z = -(1 - 2 nu) Q x / (4 pi G r^2); Boussinesq: a normal load pulls the surface
+        // toward it, u_x = -(1 - 2 nu) P x / (4 pi G r^2). One kernel serves both couplings.
+        SurfaceDisplacement {
+            uz: self.combine(&[(0, 1.0, &sp), (4, 1.0, &sx), (5, 1.0, &sy)]),
+            ux: self.combine(&[(1, 1.0, &sx), (3, 1.0, &sy), (4, 1.0, &sp)]),
+            uy: self.combine(&[(2, 1.0, &sy), (3, 1.0, &sx), (5, 1.0, &sp)]),
+        }
+    }
+
+    /// Solves the frictionless normal contact of the rigid indentor of `relief` (m) pressed
+    /// with `force` (N): pressure >= 0, surface conforming to the indentor where it touches,
+    /// free elsewhere. Polonsky-Keer conjugate gradients, load-controlled, to a relative
+    /// complementarity error `tol`.
+    pub fn solve(&self, relief: &[f64], force: f64, tol: f64, max_iter: usize) -> HalfSpaceSolution {
+        let n = self.grid.len();
+        let area = self.grid.cell_area();
+        let covered: Vec<bool> = relief.iter().map(|h| h.is_finite()).collect();
+        let n_cov = covered.iter().filter(|&&c| c).count();
+        if force <= 0.0 || n_cov == 0 {
+            return HalfSpaceSolution {
+                contact: ContactSolution { approach: 0.0, pressure: vec![0.0; n] },
+                uz: vec![0.0; n],
+                iterations: 0,
+            };
+        }
+        // Start from the Winkler solution: already the right shape of contact region.
+        let h_fin: Vec<f64> = relief.iter().map(|&h| if h.is_finite() { h } else { 1.0 }).collect();
+        let mut p = WinklerLayer { modulus: 1.0 }.solve(relief, area, force).pressure;
+        let mut t = vec![0.0; n];
+        let mut g = vec![0.0; n];
+        let mut g_old_norm = 1.0;
+        let mut conj = false;
+        let mut approach = 0.0;
+        let mut iterations = 0;
+        let mut uz = vec![0.0; n];
+        for it in 0..max_iter {
+            iterations = it + 1;
+            uz = self.normal_displacement(&p);
+            // Gap without the approach; its mean over the contact is the approach itself.
+            let (mut sum, mut cnt) = (0.0, 0usize);
+            for i in 0..n {
+                g[i] = uz[i] + h_fin[i];
+                if p[i] > 0.0 {
+                    sum += g[i];
+                    cnt += 1;
+                }
+            }
+            approach = sum / cnt.max(1) as f64;
+            let mut g_norm = 0.0;
+            for i in 0..n {
+                g[i] -= approach;
+                if p[i] > 0.0 {
+                    g_norm += g[i] * g[i];
+                }
+            }
+            for i in 0..n {
+                t[i] = if p[i] > 0.0 { g[i] + if conj { g_norm / g_old_norm } else { 0.0 } * t[i] } else { 0.0 };
+            }
+            g_old_norm = g_norm.max(1e-300);
+            let mut r = self.normal_displacement(&t);
+            let (mut rs, mut rc) = (0.0, 0usize);
+            for i in 0..n {
+                if p[i] > 0.0 {
+                    rs += r[i];
+                    rc += 1;
+                }
+            }
+            let rmean = rs / rc.max(1) as f64;
+            let (mut num, mut den) = (0.0, 0.0);
+            for i in 0..n {
+                r[i] -= rmean;
+                if p[i] > 0.0 {
+                    num += g[i] * t[i];
+                    den += r[i] * t[i];
+                }
+            }
+            let tau = if den.abs() > 0.0 { num / den } else { 0.0 };
+            let mut overlap = false;
+            for i in 0..n {
+                if p[i] > 0.0 {
+                    p[i] = (p[i] - tau * t[i]).max(0.0);
+                } else if covered[i] && g[i] < 0.0 {
+                    // Penetrating a free cell: bring it into the contact.
+                    p[i] = -tau * g[i];
+                    overlap = true;
+                }
+            }
+            conj = !overlap;
+            let total: f64 = p.iter().sum::<f64>() * area;
+            if total <= 0.0 {
+                break;
+            }
+            let scale = force / total;
+            p.iter_mut().for_each(|v| *v *= scale);
+            // Complementarity error: pressure times gap, relative to the load times approach.
+            let err: f64 = (0..n).filter(|&i| p[i] > 0.0).map(|i| p[i] * g[i].abs()).sum::<f64>() * area;
+            if err <= tol * force * approach.abs().max(1e-9) && it > 0 {
+                uz = self.normal_displacement(&p);
+                break;
+            }
+        }
+        HalfSpaceSolution { contact: ContactSolution { approach, pressure: p }, uz, iterations }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cell_integral_of_inv_r_matches_a_point_load_far_away() {
+        let (a, b) = (0.5e-3, 0.5e-3);
+        let (x, y) = (8e-3, 3e-3);
+        let exact = cell_integral(prim::inv_r, x, y, a, b);
+        let point = 4.0 * a * b / (x * x + y * y).sqrt();
+        assert!((exact / point - 1.0).abs() < 1e-3, "{exact} vs {point}");
+        // The self cell: 4 a ln(1 + sqrt 2) * 2 for a square (Love 1929).
+        let own = cell_integral(prim::inv_r, 0.0, 0.0, a, a);
+        let love = 8.0 * a * (1.0 + 2f64.sqrt()).ln();
+        assert!((own / love - 1.0).abs() < 1e-12, "{own} vs {love}");
+    }
+
+    #[test]
+    fn other_primitives_differentiate_to_their_kernels() {
+        // Mixed finite difference of each primitive against its kernel at a generic point.
+        let (u, v, e) = (1.3e-3, -0.7e-3, 1e-7);
+        let mixed = |p: fn(f64, f64) -> f64| {
+            (p(u + e, v + e) - p(u - e, v + e) - p(u + e, v - e) + p(u - e, v - e)) / (4.0 * e * e)
+        };
+        let r = u.hypot(v);
+        assert!((mixed(prim::inv_r) * r - 1.0).abs() < 1e-4);
+        assert!((mixed(prim::u2_r3) / (u * u / r.powi(3)) - 1.0).abs() < 1e-4);
+        assert!((mixed(prim::uv_r3) / (u * v / r.powi(3)) - 1.0).abs() < 1e-4);
+        assert!((mixed(prim::u_r2) / (u / (r * r)) - 1.0).abs() < 1e-4);
+    }
+
+    #[test]
+    fn winkler_solve_inverts_force_at() {
+        let relief = [0.0, 1e-4, 2e-4, 5e-4, f64::INFINITY];
+        let w = WinklerLayer { modulus: 1e9 };
+        for f in [0.01, 0.5, 3.0] {
+            let s = w.solve(&relief, 1e-6, f);
+            assert!((w.force_at(&relief, 1e-6, s.approach) / f - 1.0).abs() < 1e-12);
+            assert_eq!(s.pressure[4], 0.0);
+        }
+    }
+}

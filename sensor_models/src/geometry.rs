@@ -289,7 +289,7 @@ mod tests {
         assert!((-1.0 + t + 0.01).abs() < 1e-12);
         // A tilted line through the bore meets the inner wall.
         let tilted = Vector3::new(1.0, 0.0, 1.0);
-        let t = r.first_entry(&Vector3::new(-0.001 - 0.02, 0.0, -0.02), &tilted).unwrap();
+        let t = r.first_entry(&Vector3::new(-0.001 - 0.02, 0.0, -0.01 - 0.02), &tilted).unwrap();
         let x = -0.021 + t;
         assert!((x - 0.005).abs() < 1e-9, "entered the bore wall at x = {x}");
     }

@@ -21,6 +21,7 @@ pub mod flexitac;
 pub mod geometry;
 pub mod observation;
 pub mod params;
+pub mod traction;
 
 pub use contact::{Contact, Grid, Relief};
 pub use daimon::{Daimon, DaimonParams};
