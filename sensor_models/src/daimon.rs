@@ -414,6 +414,7 @@ mod tests {
     use super::*;
     use crate::geometry::Shape;
     use nalgebra::UnitQuaternion;
+    use rand::SeedableRng;
 
     fn ball(force: f64) -> Contact {
         Contact::pressed(Shape::Sphere { radius: 0.004 }, UnitQuaternion::identity(), [0.0, 0.0], force)
@@ -441,5 +442,96 @@ mod tests {
         let f = m.force_at_indentation(&ball(1.0), 0.5e-3);
         let d = m.indentation(&ball(f));
         assert!((d / 0.5e-3 - 1.0).abs() < 1e-3, "{f} N gives {d} m");
+    }
+
+    fn mean_abs(v: &[f32]) -> f64 {
+        v.iter().map(|x| x.abs() as f64).sum::<f64>() / v.len() as f64
+    }
+
+    #[test]
+    fn peak_depth_tracks_the_indentation() {
+        let m = Daimon::new(DaimonParams::builtin());
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        for f in [0.5, 2.0, 6.0] {
+            let field = m.field(&ball(f));
+            let approach = field.solution.contact.approach;
+            let peak = field.depth.iter().cloned().fold(0.0, f64::max);
+            assert!((peak / approach - 1.0).abs() < 0.01, "{f} N: peak {peak} m, approach {approach} m");
+            // The reported (blurred, noisy, quantized) image keeps it within a few percent.
+            let obs = m.image(&field, &mut rng);
+            let shown = obs.channel(0).iter().cloned().fold(0.0f32, f32::max) as f64 * 1e-3;
+            assert!((shown / approach - 1.0).abs() < 0.06, "{f} N: image peak {shown} m vs {approach} m");
+        }
+    }
+
+    #[test]
+    fn a_flat_punch_presses_a_flat_floor() {
+        // A rigid flat face: the gel under it is pushed down uniformly by the approach.
+        let m = Daimon::new(DaimonParams::builtin());
+        let c = Contact::pressed(Shape::Cuboid { half_extents: [0.004, 0.004, 0.01] }, UnitQuaternion::identity(), [0.0, 0.0], 3.0);
+        let f = m.field(&c);
+        let d = f.solution.contact.approach;
+        let g = m.output_grid();
+        for (x, y) in [(0.0, 0.0), (0.003, -0.002), (-0.0035, 0.0035)] {
+            let i = ((x + 0.012) / g.dx) as usize;
+            let j = ((y + 0.012) / g.dy) as usize;
+            let v = f.depth[j * g.nx + i];
+            assert!((v / d - 1.0).abs() < 0.01, "depth {v} at ({x}, {y}) vs approach {d}");
+        }
+        // Outside the punch the gel sinks in less, falling off with distance.
+        let at = |x: f64| f.depth[(g.ny / 2) * g.nx + ((x + 0.012) / g.dx) as usize];
+        assert!(at(0.006) < 0.8 * d && at(0.009) < at(0.006) && at(0.009) > 0.0);
+    }
+
+    #[test]
+    fn shear_points_along_the_slip() {
+        let m = Daimon::new(DaimonParams::builtin());
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        for (sx, sy) in [(1e-3, 0.0), (0.0, -1e-3), (0.7e-3, 0.7e-3)] {
+            let mut c = ball(3.0);
+            c.slip = [sx, sy];
+            c.sliding = true;
+            let Observation::Daimon(o) = m.observe(&c, &mut rng) else { unreachable!() };
+            let (ux, uy): (f64, f64) = (o.channel(1).iter().map(|&v| v as f64).sum(), o.channel(2).iter().map(|&v| v as f64).sum());
+            let cos = (ux * sx + uy * sy) / (ux.hypot(uy) * sx.hypot(sy));
+            assert!(cos > 0.99, "slip ({sx}, {sy}): mean shear ({ux}, {uy}), cos {cos}");
+        }
+        // Sticking contacts shear along the tangential force, less than sliding ones.
+        let mut stick = ball(3.0);
+        stick.tangential_force = [0.5, 0.0];
+        let f = m.field(&stick);
+        let sum_x: f64 = f.shear_x.iter().sum();
+        let mut slide = stick.clone();
+        slide.sliding = true;
+        let g = m.field(&slide);
+        assert!(sum_x > 0.0 && g.shear_x.iter().sum::<f64>() > sum_x);
+    }
+
+    #[test]
+    fn no_contact_is_noise_only() {
+        let m = Daimon::new(DaimonParams::builtin());
+        let mut rng = ChaCha8Rng::seed_from_u64(8);
+        let Observation::Daimon(o) = m.observe(&ball(0.0), &mut rng) else { unreachable!() };
+        let p = m.params();
+        // Below the paper's contact gate (|depth| mean > 0.003) by a wide margin.
+        assert!(mean_abs(&o.channel(0)) < 0.001, "{}", mean_abs(&o.channel(0)));
+        let sd = |v: &[f32]| (v.iter().map(|x| (*x as f64).powi(2)).sum::<f64>() / v.len() as f64).sqrt();
+        let s = sd(&o.channel(1));
+        assert!((s / p.shear_noise_mm - 1.0).abs() < 0.1, "shear noise {s} mm vs {}", p.shear_noise_mm);
+        // A light touch is far above the gate.
+        let Observation::Daimon(t) = m.observe(&ball(0.5), &mut rng) else { unreachable!() };
+        assert!(mean_abs(&t.channel(0)) > 0.003);
+    }
+
+    #[test]
+    fn composite_has_the_policy_shape_and_shows_the_contact() {
+        let m = Daimon::new(DaimonParams::builtin());
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let Observation::Daimon(o) = m.observe(&ball(3.0), &mut rng) else { unreachable!() };
+        let img = m.composite(&o);
+        assert_eq!(img.len(), 240 * 320 * 3);
+        // The depth panel is bright at its centre (the contact) and dark at its corner.
+        let px = |x: usize, y: usize| img[(y * 320 + x) * 3] as u32;
+        assert!(px(80, 60) > 200 && px(2, 2) < 40, "{} {}", px(80, 60), px(2, 2));
     }
 }
