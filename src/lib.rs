@@ -1,0 +1,16 @@
+//! TactX harness: the command line and the stages after the physics.
+//!
+//! This crate owns what a researcher drives: loading the assets (gripper, indentors, sensor
+//! parameter files), probing one sensor model with one indentor, and (as the pipeline grows)
+//! the paired dataset, TactX training and evaluation. It must not reach into the physics of
+//! contact or transduction: it only composes `sim` (grasps -> `Contact`s) and
+//! `sensor_models` (`Contact` -> `Observation`).
+//!
+//! Read [`probe`] first: the smallest end-to-end path from an indentor to a signal.
+
+#![warn(missing_docs)]
+
+pub mod assets;
+pub mod figures;
+pub mod probe;
+pub mod sensors;

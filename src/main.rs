@@ -1,1 +1,147 @@
-fn main(){}
+//! The `tactx` command line.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Parser, Subcommand};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use sensor_models::{Contact, EFleshParams, Observation, SensorKind};
+use tactx::assets::{AssetPaths, default_dir};
+use tactx::figures;
+use tactx::probe::{Load, probe};
+
+/// TactX harness: simulated paired tactile data for the Daimon (vision-based), eFlesh
+/// (magnetic) and FlexiTac (resistive) sensors.
+#[derive(Debug, Parser)]
+#[command(name = "tactx", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Press one indentor into one sensor model and summarize the signal it gives.
+    ///
+    /// The indentor is centred on the pad (or moved by --offset) and pressed along the pad
+    /// normal, either to a given approach (--depth) or with a given normal force (--force);
+    /// the model finds the other through its own contact stiffness. Prints the
+    /// observation's summary as a table, or as JSON with --json.
+    Probe(ProbeArgs),
+}
+
+#[derive(Debug, Args)]
+struct ProbeArgs {
+    /// Sensor model: daimon, eflesh or flexitac (or D, E, F).
+    #[arg(long, value_parser = parse_sensor)]
+    sensor: SensorKind,
+    /// Indentor by its name in the catalogue (assets/indentors.toml), e.g. small_ball.
+    #[arg(long)]
+    indentor: String,
+    /// Approach of the indentor into the skin, in metres (e.g. 0.0005).
+    #[arg(long, conflicts_with = "force", required_unless_present = "force")]
+    depth: Option<f64>,
+    /// Normal force, in newtons (e.g. 2.0).
+    #[arg(long)]
+    force: Option<f64>,
+    /// Offset of the indentor from the pad centre, pad x and y in metres [default: 0,0].
+    #[arg(long, value_parser = parse_xy, allow_hyphen_values = true, value_name = "X,Y")]
+    offset: Option<[f64; 2]>,
+    /// Rotation of the indentor about the pad normal, in degrees.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    rotation: f64,
+    /// Seed of the sensor noise.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Print the summary as JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+    /// Also write the observation as a PNG image to this file.
+    #[arg(long)]
+    save: Option<PathBuf>,
+    /// Assets folder (gripper, indentors.toml, sensors/*.toml) [default: ./assets, else the
+    /// source tree's].
+    #[arg(long)]
+    assets: Option<PathBuf>,
+}
+
+fn parse_sensor(s: &str) -> Result<SensorKind, String> {
+    SensorKind::parse(s).ok_or_else(|| format!("unknown sensor `{s}`: expected daimon, eflesh or flexitac"))
+}
+
+fn parse_xy(s: &str) -> Result<[f64; 2], String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    match parts.as_slice() {
+        [x, y] => match (x.parse::<f64>(), y.parse::<f64>()) {
+            (Ok(x), Ok(y)) if x.is_finite() && y.is_finite() => Ok([x, y]),
+            _ => Err(format!("expected two numbers in metres as X,Y, got `{s}`")),
+        },
+        _ => Err(format!("expected two numbers in metres as X,Y, got `{s}`")),
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Probe(args) => run_probe(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run_probe(args: ProbeArgs) -> Result<()> {
+    let assets = AssetPaths::new(args.assets.clone().unwrap_or_else(default_dir));
+    let load = match (args.depth, args.force) {
+        (Some(d), None) if d.is_finite() && (0.0..=0.02).contains(&d) => Load::Depth(d),
+        (Some(d), None) => bail!("--depth: expected an approach in [0, 0.02] m, got {d}"),
+        (None, Some(f)) if f.is_finite() && (0.0..=500.0).contains(&f) => Load::Force(f),
+        (None, Some(f)) => bail!("--force: expected a normal force in [0, 500] N, got {f}"),
+        _ => bail!("give exactly one of --depth and --force"),
+    };
+    let offset = args.offset.unwrap_or([0.0, 0.0]);
+    if offset.iter().any(|v| v.abs() > 0.05) {
+        bail!("--offset: expected offsets within 0.05 m of the pad centre, got {offset:?}");
+    }
+    if !args.rotation.is_finite() {
+        bail!("--rotation: expected an angle in degrees, got {}", args.rotation);
+    }
+    let catalogue = sim::IndentorCatalogue::load(&assets.indentors())?;
+    let indentor = catalogue.get(&args.indentor)?;
+    let orientation = nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Vector3::z_axis(), args.rotation.to_radians())
+        * indentor.orientation();
+    let contact = Contact::pressed(indentor.shape.clone(), orientation, offset, 0.0);
+    let model = tactx::sensors::load_one(&assets.sensors(), args.sensor)?;
+    let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
+    let (_, obs, report) = probe(model.as_ref(), &indentor.name, contact, load, &mut rng);
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print!("{}", report.table());
+    }
+    if let Some(path) = &args.save {
+        let img = match &obs {
+            Observation::Daimon(o) => {
+                let params = sensor_models::DaimonParams::load(&assets.sensors().join("daimon.toml"))?;
+                figures::daimon(o, &sensor_models::daimon::composite(o, &params))
+            }
+            Observation::EFlesh(o) => {
+                let p = EFleshParams::load(&assets.sensors().join("eflesh.toml"))?;
+                figures::eflesh(o, &p.magnetometers, p.width)
+            }
+            Observation::FlexiTac(o) => figures::flexitac(o),
+        };
+        figures::save_png(&img, path).context("--save")?;
+        if !args.json {
+            println!("saved {}", path.display());
+        }
+    }
+    Ok(())
+}

@@ -210,12 +210,7 @@ impl Daimon {
     /// camera sees it (bottom right). Fixed full scales (parameters), not per-frame
     /// normalization, so intensities are comparable across frames.
     pub fn composite(&self, obs: &DaimonObservation) -> Vec<u8> {
-        composite(
-            obs,
-            self.params.composite_depth_full_scale_mm,
-            self.params.composite_shear_full_scale_mm,
-            self.params.width * 1e3,
-        )
+        composite(obs, &self.params)
     }
 }
 
@@ -307,32 +302,43 @@ fn gaussian_taps(sigma: f64) -> Vec<f32> {
 
 /// Separable blur of an `n x n` image with edge clamping.
 fn blur(img: &[f32], n: usize, taps: &[f32]) -> Vec<f32> {
-    if taps.len() == 1 {
+    if taps.len() == 1 || img.iter().all(|&v| v == 0.0) {
         return img.to_vec();
     }
-    let r = (taps.len() / 2) as i64;
-    let pass = |src: &[f32], horizontal: bool| {
-        let mut dst = vec![0.0f32; n * n];
-        for j in 0..n {
-            for i in 0..n {
-                let mut acc = 0.0;
-                for (k, t) in taps.iter().enumerate() {
-                    let o = k as i64 - r;
-                    let (x, y) = if horizontal { ((i as i64 + o).clamp(0, n as i64 - 1) as usize, j) } else { (i, (j as i64 + o).clamp(0, n as i64 - 1) as usize) };
-                    acc += t * src[y * n + x];
-                }
-                dst[j * n + i] = acc;
+    let r = taps.len() / 2;
+    // Horizontal pass on a row padded by clamping, then the vertical pass on padded rows.
+    let mut tmp = vec![0.0f32; n * n];
+    let mut line = vec![0.0f32; n + 2 * r];
+    for j in 0..n {
+        let row = &img[j * n..(j + 1) * n];
+        line[..r].fill(row[0]);
+        line[r..r + n].copy_from_slice(row);
+        line[r + n..].fill(row[n - 1]);
+        for (i, out) in tmp[j * n..(j + 1) * n].iter_mut().enumerate() {
+            *out = taps.iter().zip(&line[i..i + taps.len()]).map(|(t, v)| t * v).sum();
+        }
+    }
+    let mut dst = vec![0.0f32; n * n];
+    for j in 0..n {
+        let out = &mut dst[j * n..(j + 1) * n];
+        for (k, t) in taps.iter().enumerate() {
+            let src = (j + k).saturating_sub(r).min(n - 1);
+            for (o, v) in out.iter_mut().zip(&tmp[src * n..(src + 1) * n]) {
+                *o += t * v;
             }
         }
-        dst
-    };
-    pass(&pass(img, true), false)
+    }
+    dst
 }
 
 /// Height and width of the composite visualization (px).
 pub const COMPOSITE_SHAPE: (usize, usize) = (240, 320);
 
-fn composite(obs: &DaimonObservation, depth_fs: f64, shear_fs: f64, gel_width_mm: f64) -> Vec<u8> {
+/// The composite of [`Daimon::composite`], from the parameters alone.
+pub fn composite(obs: &DaimonObservation, params: &DaimonParams) -> Vec<u8> {
+    let depth_fs = params.composite_depth_full_scale_mm;
+    let shear_fs = params.composite_shear_full_scale_mm;
+    let gel_width_mm = params.width * 1e3;
     let (h, w) = COMPOSITE_SHAPE;
     let (ph, pw) = (h / 2, w / 2);
     let n = DAIMON_SIZE;

@@ -1,0 +1,167 @@
+//! `tactx probe`: press one indentor into one sensor model and summarize the signal, the
+//! tool for comparing a model with a real sensor pressed by the same indentor.
+
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use sensor_models::observation::{EFLESH_CHANNELS, FLEXITAC_COLS};
+use sensor_models::{Contact, Observation, SensorKind, SensorModel};
+
+/// How hard to press.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Load {
+    /// Approach of the indentor into the sensor's skin (m); the model finds the force.
+    Depth(f64),
+    /// Normal force (N); the model finds the approach.
+    Force(f64),
+}
+
+/// The summary of one probe, as printed (table) or written (`--json`).
+#[derive(Debug, Clone, Serialize)]
+pub struct ProbeReport {
+    /// Sensor name.
+    pub sensor: SensorKind,
+    /// Indentor name.
+    pub indentor: String,
+    /// Normal force on the pad (N).
+    pub normal_force_n: f64,
+    /// Approach of the indentor into the skin (mm).
+    pub indentation_mm: f64,
+    /// The signal's summary.
+    pub signal: SignalSummary,
+}
+
+/// Per-sensor summary of the observation itself (what a real device would report).
+#[derive(Debug, Clone, Serialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
+pub enum SignalSummary {
+    /// Daimon depth and shear image.
+    Daimon {
+        /// Largest depth in the image (mm).
+        peak_depth_mm: f64,
+        /// Mean |depth| over the image (mm): the quantity the paper's contact gate thresholds
+        /// at 0.003.
+        depth_abs_mean_mm: f64,
+        /// Largest shear magnitude (mm).
+        peak_shear_mm: f64,
+        /// Pixels deeper than half the peak (the imprint's core, in pixels of 224 x 224).
+        imprint_px: usize,
+    },
+    /// eFlesh field change.
+    EFlesh {
+        /// Baseline-subtracted (Bx, By, Bz) per magnetometer (uT).
+        field_change_ut: [[f32; 3]; 5],
+        /// |delta B| per magnetometer (uT).
+        magnitude_ut: [f32; 5],
+    },
+    /// FlexiTac grid.
+    FlexiTac {
+        /// Sum of the processed grid (each taxel in [0, 1]).
+        taxel_sum: f64,
+        /// Mean of the processed grid: the quantity the paper's contact gate thresholds at 0.01.
+        grid_mean: f64,
+        /// Taxels above zero after host processing.
+        active_taxels: usize,
+        /// Largest raw wire byte.
+        raw_max: u8,
+        /// (row, column) of the largest processed value.
+        peak_taxel: [usize; 2],
+    },
+}
+
+/// Presses `contact`'s indentor into `model` with `load` and returns the contact actually
+/// applied, its observation and the summary.
+pub fn probe(
+    model: &dyn SensorModel,
+    indentor: &str,
+    contact: Contact,
+    load: Load,
+    rng: &mut ChaCha8Rng,
+) -> (Contact, Observation, ProbeReport) {
+    let force = match load {
+        Load::Force(f) => f,
+        Load::Depth(d) => model.force_at_indentation(&contact, d),
+    };
+    let contact = contact.with_force(force);
+    let indentation = model.indentation(&contact);
+    let obs = model.observe(&contact, rng);
+    let report = ProbeReport {
+        sensor: model.kind(),
+        indentor: indentor.to_string(),
+        normal_force_n: force,
+        indentation_mm: indentation * 1e3,
+        signal: summarize(&obs),
+    };
+    (contact, obs, report)
+}
+
+/// The summary of one observation.
+pub fn summarize(obs: &Observation) -> SignalSummary {
+    match obs {
+        Observation::Daimon(o) => {
+            let depth = o.channel(0);
+            let peak = depth.iter().cloned().fold(0.0f32, f32::max) as f64;
+            let abs_mean = depth.iter().map(|v| v.abs() as f64).sum::<f64>() / depth.len() as f64;
+            let (sx, sy) = (o.channel(1), o.channel(2));
+            let peak_shear = sx.iter().zip(&sy).map(|(x, y)| x.hypot(*y) as f64).fold(0.0, f64::max);
+            let imprint = depth.iter().filter(|&&v| peak > 0.0 && v as f64 > 0.5 * peak).count();
+            SignalSummary::Daimon { peak_depth_mm: peak, depth_abs_mean_mm: abs_mean, peak_shear_mm: peak_shear, imprint_px: imprint }
+        }
+        Observation::EFlesh(o) => {
+            let mut change = [[0.0f32; 3]; 5];
+            for ch in 0..EFLESH_CHANNELS {
+                change[ch / 3][ch % 3] = o.field_ut[ch];
+            }
+            let magnitude = change.map(|[x, y, z]| (x * x + y * y + z * z).sqrt());
+            SignalSummary::EFlesh { field_change_ut: change, magnitude_ut: magnitude }
+        }
+        Observation::FlexiTac(o) => {
+            let sum: f64 = o.pressure.iter().map(|&v| v as f64).sum();
+            let (k, _) = o.pressure.iter().enumerate().fold((0, -1.0f32), |b, (k, &v)| if v > b.1 { (k, v) } else { b });
+            SignalSummary::FlexiTac {
+                taxel_sum: sum,
+                grid_mean: sum / o.pressure.len() as f64,
+                active_taxels: o.pressure.iter().filter(|&&v| v > 0.0).count(),
+                raw_max: o.raw.iter().copied().max().unwrap_or(0),
+                peak_taxel: [k / FLEXITAC_COLS, k % FLEXITAC_COLS],
+            }
+        }
+    }
+}
+
+impl ProbeReport {
+    /// The report as an aligned text table.
+    pub fn table(&self) -> String {
+        let mut rows: Vec<(String, String)> = vec![
+            ("sensor".into(), self.sensor.to_string()),
+            ("indentor".into(), self.indentor.clone()),
+            ("normal force".into(), format!("{:.4} N", self.normal_force_n)),
+            ("indentation".into(), format!("{:.4} mm", self.indentation_mm)),
+        ];
+        match &self.signal {
+            SignalSummary::Daimon { peak_depth_mm, depth_abs_mean_mm, peak_shear_mm, imprint_px } => {
+                rows.push(("peak depth".into(), format!("{peak_depth_mm:.4} mm")));
+                rows.push(("|depth| mean".into(), format!("{depth_abs_mean_mm:.5} mm (contact gate 0.003)")));
+                rows.push(("peak shear".into(), format!("{peak_shear_mm:.4} mm")));
+                rows.push(("imprint".into(), format!("{imprint_px} px of 224x224 above half the peak")));
+            }
+            SignalSummary::EFlesh { field_change_ut, magnitude_ut } => {
+                for (i, (b, m)) in field_change_ut.iter().zip(magnitude_ut).enumerate() {
+                    rows.push((
+                        format!("magnetometer {i}"),
+                        format!("dB = ({:8.1}, {:8.1}, {:8.1}) uT, |dB| = {:8.1} uT", b[0], b[1], b[2], m),
+                    ));
+                }
+            }
+            SignalSummary::FlexiTac { taxel_sum, grid_mean, active_taxels, raw_max, peak_taxel } => {
+                rows.push(("taxel sum".into(), format!("{taxel_sum:.3}")));
+                rows.push(("grid mean".into(), format!("{grid_mean:.4} (contact gate 0.01)")));
+                rows.push(("active taxels".into(), format!("{active_taxels} of 192")));
+                rows.push(("raw max".into(), format!("{raw_max} (of 255)")));
+                rows.push(("peak taxel".into(), format!("row {}, column {}", peak_taxel[0], peak_taxel[1])));
+            }
+        }
+        let w = rows.iter().map(|(k, _)| k.len()).max().unwrap_or(0);
+        rows.iter().map(|(k, v)| format!("{k:<w$}  {v}\n")).collect()
+    }
+}
