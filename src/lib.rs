@@ -11,6 +11,8 @@
 #![warn(missing_docs)]
 
 pub mod assets;
+pub mod experiment;
 pub mod figures;
+pub mod grasp;
 pub mod probe;
 pub mod sensors;

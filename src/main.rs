@@ -31,6 +31,31 @@ enum Command {
     /// the model finds the other through its own contact stiffness. Prints the
     /// observation's summary as a table, or as JSON with --json.
     Probe(ProbeArgs),
+    /// Grasp every indentor in each of the six mounting configurations and summarize both
+    /// fingers' signals (the CI-scale end-to-end run of the physics and sensor models).
+    ///
+    /// Each trajectory follows the paper's scripted protocol (approach, contact, stable grasp,
+    /// release, withdraw) with its contact point, rotation, grasp force and lift drawn from
+    /// the preset's seed; trajectories run in parallel and give the same result whatever the
+    /// thread count.
+    Grasp(GraspArgs),
+}
+
+#[derive(Debug, Args)]
+struct GraspArgs {
+    /// Experiment preset (TOML), e.g. experiments/ci.toml.
+    #[arg(long, default_value = "experiments/ci.toml")]
+    config: PathBuf,
+    /// Also write every trajectory's summary as JSON to this file.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Worker threads [default: all cores].
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Assets folder (gripper, indentors.toml, sensors/*.toml) [default: ./assets, else the
+    /// source tree's].
+    #[arg(long)]
+    assets: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
@@ -87,6 +112,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Probe(args) => run_probe(args),
+        Command::Grasp(args) => run_grasp(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -142,6 +168,37 @@ fn run_probe(args: ProbeArgs) -> Result<()> {
         if !args.json {
             println!("saved {}", path.display());
         }
+    }
+    Ok(())
+}
+
+fn run_grasp(args: GraspArgs) -> Result<()> {
+    let assets = AssetPaths::new(args.assets.clone().unwrap_or_else(default_dir));
+    let exp = tactx::experiment::Experiment::load(&args.config)?;
+    let sim = sim::Simulator::load(&assets.gripper(), &assets.indentors())?;
+    let sensors = tactx::sensors::SensorSet::load(&assets.sensors())?;
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads.unwrap_or(0)).build()?;
+    let bar = indicatif::ProgressBar::new(0).with_style(
+        indicatif::ProgressStyle::with_template("{spinner} grasps {pos}/{len} [{elapsed_precise}] {wide_bar} eta {eta}")?,
+    );
+    let start = std::time::Instant::now();
+    let rows = pool.install(|| tactx::grasp::survey(&sim, &sensors, &exp, &bar))?;
+    bar.finish_and_clear();
+    let secs = start.elapsed().as_secs_f64();
+    print!("{}", tactx::grasp::table(&rows));
+    let frames: usize = rows.iter().map(|r| r.frames).sum();
+    println!(
+        "{} trajectories, {} frames in {:.1} s ({:.0} frames/s, {} threads)",
+        rows.len(),
+        frames,
+        secs,
+        frames as f64 / secs,
+        pool.current_num_threads()
+    );
+    if let Some(path) = &args.json {
+        let tmp = path.with_extension("json.partial");
+        std::fs::write(&tmp, serde_json::to_string_pretty(&rows)?).with_context(|| format!("{}: cannot write", path.display()))?;
+        std::fs::rename(&tmp, path).with_context(|| format!("{}: cannot move into place", path.display()))?;
     }
     Ok(())
 }
