@@ -67,10 +67,10 @@ struct ProbeArgs {
     #[arg(long)]
     indentor: String,
     /// Approach of the indentor into the skin, in metres (e.g. 0.0005).
-    #[arg(long, conflicts_with = "force", required_unless_present = "force")]
+    #[arg(long, conflicts_with = "force", required_unless_present = "force", allow_negative_numbers = true)]
     depth: Option<f64>,
     /// Normal force, in newtons (e.g. 2.0).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     force: Option<f64>,
     /// Offset of the indentor from the pad centre, pad x and y in metres [default: 0,0].
     #[arg(long, value_parser = parse_xy, allow_hyphen_values = true, value_name = "X,Y")]
