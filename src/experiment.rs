@@ -34,12 +34,20 @@ pub struct GraspSurvey {
 impl Experiment {
     /// Loads and checks a preset; errors name the file and the field.
     pub fn load(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))?;
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("{}: cannot read", path.display()))?;
         let exp: Self = toml::from_str(&text).map_err(|e| {
-            let msg = e.to_string().lines().filter(|l| !l.trim().is_empty() && !l.contains('|')).collect::<Vec<_>>().join(": ");
+            let msg = e
+                .to_string()
+                .lines()
+                .filter(|l| !l.trim().is_empty() && !l.contains('|'))
+                .collect::<Vec<_>>()
+                .join(": ");
             anyhow::anyhow!("{}: {msg}", path.display())
         })?;
-        exp.protocol.validate().with_context(|| format!("{}: [protocol]", path.display()))?;
+        exp.protocol
+            .validate()
+            .with_context(|| format!("{}: [protocol]", path.display()))?;
         if exp.grasp.episodes_per_indentor == 0 || exp.grasp.episodes_per_indentor > 100_000 {
             bail!(
                 "{}: field `grasp.episodes_per_indentor`: expected 1 to 100000, got {}",

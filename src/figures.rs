@@ -21,7 +21,11 @@ pub fn heat(t: f64) -> Rgb<u8> {
 pub fn diverging(t: f64) -> Rgb<u8> {
     let t = t.clamp(-1.0, 1.0);
     let u = |v: f64| (v.clamp(0.0, 1.0) * 255.0).round() as u8;
-    if t >= 0.0 { Rgb([255, u(1.0 - t), u(1.0 - t)]) } else { Rgb([u(1.0 + t), u(1.0 + t), 255]) }
+    if t >= 0.0 {
+        Rgb([255, u(1.0 - t), u(1.0 - t)])
+    } else {
+        Rgb([u(1.0 + t), u(1.0 + t), 255])
+    }
 }
 
 fn max_abs(v: &[f32]) -> f64 {
@@ -51,7 +55,11 @@ pub fn daimon(obs: &DaimonObservation, composite: &[u8]) -> RgbImage {
     for y in 0..ch {
         for x in 0..cw {
             let k = (y * cw + x) * 3;
-            img.put_pixel(x as u32, (n + y) as u32, Rgb([composite[k], composite[k + 1], composite[k + 2]]));
+            img.put_pixel(
+                x as u32,
+                (n + y) as u32,
+                Rgb([composite[k], composite[k + 1], composite[k + 2]]),
+            );
         }
     }
     img
@@ -61,7 +69,11 @@ pub fn daimon(obs: &DaimonObservation, composite: &[u8]) -> RgbImage {
 /// row 0 at the bottom.
 pub fn flexitac(obs: &FlexiTacObservation) -> RgbImage {
     let s = 24u32;
-    let mut img = RgbImage::from_pixel(FLEXITAC_COLS as u32 * s, FLEXITAC_ROWS as u32 * s, BACKGROUND);
+    let mut img = RgbImage::from_pixel(
+        FLEXITAC_COLS as u32 * s,
+        FLEXITAC_ROWS as u32 * s,
+        BACKGROUND,
+    );
     for r in 0..FLEXITAC_ROWS {
         for c in 0..FLEXITAC_COLS {
             let colour = heat(obs.pressure[r * FLEXITAC_COLS + c] as f64);
@@ -88,11 +100,22 @@ pub fn eflesh(obs: &EFleshObservation, magnetometers: &[[f64; 2]], width: f64) -
     let side = width * scale;
     draw_rect(&mut img, x0, y0, side, side, Rgb([90, 90, 100]));
     for (i, [mx, my]) in magnetometers.iter().enumerate() {
-        let (bx, by, bz) = (obs.field_ut[3 * i] as f64, obs.field_ut[3 * i + 1] as f64, obs.field_ut[3 * i + 2] as f64);
+        let (bx, by, bz) = (
+            obs.field_ut[3 * i] as f64,
+            obs.field_ut[3 * i + 1] as f64,
+            obs.field_ut[3 * i + 2] as f64,
+        );
         let (cx, cy) = to_px(*mx, *my);
         draw_disc(&mut img, cx, cy, 14.0, diverging(bz / bmax));
         let len = 40.0 / bmax;
-        draw_line(&mut img, cx, cy, cx + bx * len, cy - by * len, Rgb([120, 255, 120]));
+        draw_line(
+            &mut img,
+            cx,
+            cy,
+            cx + bx * len,
+            cy - by * len,
+            Rgb([120, 255, 120]),
+        );
     }
     img
 }
@@ -101,7 +124,12 @@ fn draw_disc(img: &mut RgbImage, cx: f64, cy: f64, r: f64, c: Rgb<u8>) {
     for y in (cy - r) as i64..=(cy + r) as i64 {
         for x in (cx - r) as i64..=(cx + r) as i64 {
             let (dx, dy) = (x as f64 - cx, y as f64 - cy);
-            if dx * dx + dy * dy <= r * r && x >= 0 && y >= 0 && (x as u32) < img.width() && (y as u32) < img.height() {
+            if dx * dx + dy * dy <= r * r
+                && x >= 0
+                && y >= 0
+                && (x as u32) < img.width()
+                && (y as u32) < img.height()
+            {
                 img.put_pixel(x as u32, y as u32, c);
             }
         }
@@ -134,6 +162,11 @@ pub fn save_png(img: &RgbImage, path: &Path) -> Result<()> {
     let tmp = path.with_extension("png.partial");
     img.save_with_format(&tmp, image::ImageFormat::Png)
         .with_context(|| format!("{}: cannot write PNG", path.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("{}: cannot move the finished PNG into place", path.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| {
+        format!(
+            "{}: cannot move the finished PNG into place",
+            path.display()
+        )
+    })?;
     Ok(())
 }

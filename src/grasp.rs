@@ -28,12 +28,30 @@ impl Mounting {
     pub const ALL: [Mounting; 6] = {
         use SensorKind::*;
         [
-            Mounting { left: Daimon, right: EFlesh },
-            Mounting { left: EFlesh, right: Daimon },
-            Mounting { left: EFlesh, right: FlexiTac },
-            Mounting { left: FlexiTac, right: EFlesh },
-            Mounting { left: FlexiTac, right: Daimon },
-            Mounting { left: Daimon, right: FlexiTac },
+            Mounting {
+                left: Daimon,
+                right: EFlesh,
+            },
+            Mounting {
+                left: EFlesh,
+                right: Daimon,
+            },
+            Mounting {
+                left: EFlesh,
+                right: FlexiTac,
+            },
+            Mounting {
+                left: FlexiTac,
+                right: EFlesh,
+            },
+            Mounting {
+                left: FlexiTac,
+                right: Daimon,
+            },
+            Mounting {
+                left: Daimon,
+                right: FlexiTac,
+            },
         ]
     };
 
@@ -71,14 +89,21 @@ pub struct GraspSummary {
 fn strength(obs: &Observation) -> f64 {
     match summarize(obs) {
         SignalSummary::Daimon { peak_depth_mm, .. } => peak_depth_mm,
-        SignalSummary::EFlesh { magnitude_ut, .. } => magnitude_ut.iter().cloned().fold(0.0, f32::max) as f64,
+        SignalSummary::EFlesh { magnitude_ut, .. } => {
+            magnitude_ut.iter().cloned().fold(0.0, f32::max) as f64
+        }
         SignalSummary::FlexiTac { taxel_sum, .. } => taxel_sum,
     }
 }
 
 /// Runs the survey of `exp`: (mounting, indentor, episode) jobs in parallel, each
 /// deterministic in (seed, job index) whatever the thread count; results in job order.
-pub fn survey(sim: &Simulator, sensors: &SensorSet, exp: &Experiment, progress: &indicatif::ProgressBar) -> anyhow::Result<Vec<GraspSummary>> {
+pub fn survey(
+    sim: &Simulator,
+    sensors: &SensorSet,
+    exp: &Experiment,
+    progress: &indicatif::ProgressBar,
+) -> anyhow::Result<Vec<GraspSummary>> {
     let names: Vec<String> = if exp.grasp.indentors.is_empty() {
         sim.catalogue().names().map(String::from).collect()
     } else {
@@ -103,17 +128,30 @@ pub fn survey(sim: &Simulator, sensors: &SensorSet, exp: &Experiment, progress: 
             let sides = [m.left, m.right];
             for (side, kind) in sides.iter().enumerate() {
                 // Noise of each finger's sensor from its own stream of (seed, episode, side).
-                let mut rng = ChaCha8Rng::seed_from_u64(splitmix64(sim::episode_seed(exp.seed, *episode) ^ (side as u64 + 1)));
+                let mut rng = ChaCha8Rng::seed_from_u64(splitmix64(
+                    sim::episode_seed(exp.seed, *episode) ^ (side as u64 + 1),
+                ));
                 let model = sensors.get(*kind);
                 for f in &traj.frames {
-                    peak[side] = peak[side].max(strength(&model.observe(&f.contacts[side], &mut rng)));
+                    peak[side] =
+                        peak[side].max(strength(&model.observe(&f.contacts[side], &mut rng)));
                 }
             }
             let stable: Vec<_> = traj.phase(Phase::Stable).collect();
-            let mean = |s: usize| stable.iter().map(|f| f.contacts[s].normal_force).sum::<f64>() / stable.len().max(1) as f64;
+            let mean = |s: usize| {
+                stable
+                    .iter()
+                    .map(|f| f.contacts[s].normal_force)
+                    .sum::<f64>()
+                    / stable.len().max(1) as f64
+            };
             let peak_t = stable
                 .iter()
-                .flat_map(|f| f.contacts.iter().map(|c| c.tangential_force[0].hypot(c.tangential_force[1])))
+                .flat_map(|f| {
+                    f.contacts
+                        .iter()
+                        .map(|c| c.tangential_force[0].hypot(c.tangential_force[1]))
+                })
                 .fold(0.0, f64::max);
             progress.inc(1);
             Ok(GraspSummary {
@@ -121,7 +159,11 @@ pub fn survey(sim: &Simulator, sensors: &SensorSet, exp: &Experiment, progress: 
                 indentor: name.clone(),
                 episode: *episode,
                 frames: traj.frames.len(),
-                frames_in_contact: traj.frames.iter().filter(|f| f.contacts.iter().all(|c| c.is_touching())).count(),
+                frames_in_contact: traj
+                    .frames
+                    .iter()
+                    .filter(|f| f.contacts.iter().all(|c| c.is_touching()))
+                    .count(),
                 target_force_n: traj.randomization.grasp_force,
                 stable_force_n: [mean(0), mean(1)],
                 peak_tangential_n: peak_t,
@@ -135,14 +177,28 @@ pub fn survey(sim: &Simulator, sensors: &SensorSet, exp: &Experiment, progress: 
 pub fn table(rows: &[GraspSummary]) -> String {
     let mut out = format!(
         "{:<18} {:>4} {:>6} {:>9} {:>9} {:>9} {:>9} {:>12} {:>12}\n",
-        "indentor", "L R", "traj", "contact", "target N", "left N", "right N", "left peak", "right peak"
+        "indentor",
+        "L R",
+        "traj",
+        "contact",
+        "target N",
+        "left N",
+        "right N",
+        "left peak",
+        "right peak"
     );
-    let mut keys: Vec<(String, String)> = rows.iter().map(|r| (r.indentor.clone(), r.mounting.clone())).collect();
+    let mut keys: Vec<(String, String)> = rows
+        .iter()
+        .map(|r| (r.indentor.clone(), r.mounting.clone()))
+        .collect();
     keys.dedup();
     keys.sort();
     keys.dedup();
     for (ind, mnt) in keys {
-        let g: Vec<&GraspSummary> = rows.iter().filter(|r| r.indentor == ind && r.mounting == mnt).collect();
+        let g: Vec<&GraspSummary> = rows
+            .iter()
+            .filter(|r| r.indentor == ind && r.mounting == mnt)
+            .collect();
         let n = g.len() as f64;
         let avg = |f: &dyn Fn(&GraspSummary) -> f64| g.iter().map(|r| f(r)).sum::<f64>() / n;
         out.push_str(&format!(

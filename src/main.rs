@@ -67,7 +67,12 @@ struct ProbeArgs {
     #[arg(long)]
     indentor: String,
     /// Approach of the indentor into the skin, in metres (e.g. 0.0005).
-    #[arg(long, conflicts_with = "force", required_unless_present = "force", allow_negative_numbers = true)]
+    #[arg(
+        long,
+        conflicts_with = "force",
+        required_unless_present = "force",
+        allow_negative_numbers = true
+    )]
     depth: Option<f64>,
     /// Normal force, in newtons (e.g. 2.0).
     #[arg(long, allow_negative_numbers = true)]
@@ -94,7 +99,8 @@ struct ProbeArgs {
 }
 
 fn parse_sensor(s: &str) -> Result<SensorKind, String> {
-    SensorKind::parse(s).ok_or_else(|| format!("unknown sensor `{s}`: expected daimon, eflesh or flexitac"))
+    SensorKind::parse(s)
+        .ok_or_else(|| format!("unknown sensor `{s}`: expected daimon, eflesh or flexitac"))
 }
 
 fn parse_xy(s: &str) -> Result<[f64; 2], String> {
@@ -137,12 +143,17 @@ fn run_probe(args: ProbeArgs) -> Result<()> {
         bail!("--offset: expected offsets within 0.05 m of the pad centre, got {offset:?}");
     }
     if !args.rotation.is_finite() {
-        bail!("--rotation: expected an angle in degrees, got {}", args.rotation);
+        bail!(
+            "--rotation: expected an angle in degrees, got {}",
+            args.rotation
+        );
     }
     let catalogue = sim::IndentorCatalogue::load(&assets.indentors())?;
     let indentor = catalogue.get(&args.indentor)?;
-    let orientation = nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Vector3::z_axis(), args.rotation.to_radians())
-        * indentor.orientation();
+    let orientation = nalgebra::UnitQuaternion::from_axis_angle(
+        &nalgebra::Vector3::z_axis(),
+        args.rotation.to_radians(),
+    ) * indentor.orientation();
     let contact = Contact::pressed(indentor.shape.clone(), orientation, offset, 0.0);
     let model = tactx::sensors::load_one(&assets.sensors(), args.sensor)?;
     let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
@@ -155,7 +166,8 @@ fn run_probe(args: ProbeArgs) -> Result<()> {
     if let Some(path) = &args.save {
         let img = match &obs {
             Observation::Daimon(o) => {
-                let params = sensor_models::DaimonParams::load(&assets.sensors().join("daimon.toml"))?;
+                let params =
+                    sensor_models::DaimonParams::load(&assets.sensors().join("daimon.toml"))?;
                 figures::daimon(o, &sensor_models::daimon::composite(o, &params))
             }
             Observation::EFlesh(o) => {
@@ -177,10 +189,12 @@ fn run_grasp(args: GraspArgs) -> Result<()> {
     let exp = tactx::experiment::Experiment::load(&args.config)?;
     let sim = sim::Simulator::load(&assets.gripper(), &assets.indentors())?;
     let sensors = tactx::sensors::SensorSet::load(&assets.sensors())?;
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads.unwrap_or(0)).build()?;
-    let bar = indicatif::ProgressBar::new(0).with_style(
-        indicatif::ProgressStyle::with_template("{spinner} grasps {pos}/{len} [{elapsed_precise}] {wide_bar} eta {eta}")?,
-    );
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()?;
+    let bar = indicatif::ProgressBar::new(0).with_style(indicatif::ProgressStyle::with_template(
+        "{spinner} grasps {pos}/{len} [{elapsed_precise}] {wide_bar} eta {eta}",
+    )?);
     let start = std::time::Instant::now();
     let rows = pool.install(|| tactx::grasp::survey(&sim, &sensors, &exp, &bar))?;
     bar.finish_and_clear();
@@ -197,8 +211,10 @@ fn run_grasp(args: GraspArgs) -> Result<()> {
     );
     if let Some(path) = &args.json {
         let tmp = path.with_extension("json.partial");
-        std::fs::write(&tmp, serde_json::to_string_pretty(&rows)?).with_context(|| format!("{}: cannot write", path.display()))?;
-        std::fs::rename(&tmp, path).with_context(|| format!("{}: cannot move into place", path.display()))?;
+        std::fs::write(&tmp, serde_json::to_string_pretty(&rows)?)
+            .with_context(|| format!("{}: cannot write", path.display()))?;
+        std::fs::rename(&tmp, path)
+            .with_context(|| format!("{}: cannot move into place", path.display()))?;
     }
     Ok(())
 }

@@ -103,9 +103,21 @@ pub fn summarize(obs: &Observation) -> SignalSummary {
             let peak = depth.iter().cloned().fold(0.0f32, f32::max) as f64;
             let abs_mean = depth.iter().map(|v| v.abs() as f64).sum::<f64>() / depth.len() as f64;
             let (sx, sy) = (o.channel(1), o.channel(2));
-            let peak_shear = sx.iter().zip(&sy).map(|(x, y)| x.hypot(*y) as f64).fold(0.0, f64::max);
-            let imprint = depth.iter().filter(|&&v| peak > 0.0 && v as f64 > 0.5 * peak).count();
-            SignalSummary::Daimon { peak_depth_mm: peak, depth_abs_mean_mm: abs_mean, peak_shear_mm: peak_shear, imprint_px: imprint }
+            let peak_shear = sx
+                .iter()
+                .zip(&sy)
+                .map(|(x, y)| x.hypot(*y) as f64)
+                .fold(0.0, f64::max);
+            let imprint = depth
+                .iter()
+                .filter(|&&v| peak > 0.0 && v as f64 > 0.5 * peak)
+                .count();
+            SignalSummary::Daimon {
+                peak_depth_mm: peak,
+                depth_abs_mean_mm: abs_mean,
+                peak_shear_mm: peak_shear,
+                imprint_px: imprint,
+            }
         }
         Observation::EFlesh(o) => {
             let mut change = [[0.0f32; 3]; 5];
@@ -113,11 +125,18 @@ pub fn summarize(obs: &Observation) -> SignalSummary {
                 change[ch / 3][ch % 3] = o.field_ut[ch];
             }
             let magnitude = change.map(|[x, y, z]| (x * x + y * y + z * z).sqrt());
-            SignalSummary::EFlesh { field_change_ut: change, magnitude_ut: magnitude }
+            SignalSummary::EFlesh {
+                field_change_ut: change,
+                magnitude_ut: magnitude,
+            }
         }
         Observation::FlexiTac(o) => {
             let sum: f64 = o.pressure.iter().map(|&v| v as f64).sum();
-            let (k, _) = o.pressure.iter().enumerate().fold((0, -1.0f32), |b, (k, &v)| if v > b.1 { (k, v) } else { b });
+            let (k, _) = o
+                .pressure
+                .iter()
+                .enumerate()
+                .fold((0, -1.0f32), |b, (k, &v)| if v > b.1 { (k, v) } else { b });
             SignalSummary::FlexiTac {
                 taxel_sum: sum,
                 grid_mean: sum / o.pressure.len() as f64,
@@ -135,33 +154,70 @@ impl ProbeReport {
         let mut rows: Vec<(String, String)> = vec![
             ("sensor".into(), self.sensor.to_string()),
             ("indentor".into(), self.indentor.clone()),
-            ("normal force".into(), format!("{:.4} N", self.normal_force_n)),
-            ("indentation".into(), format!("{:.4} mm", self.indentation_mm)),
+            (
+                "normal force".into(),
+                format!("{:.4} N", self.normal_force_n),
+            ),
+            (
+                "indentation".into(),
+                format!("{:.4} mm", self.indentation_mm),
+            ),
         ];
         match &self.signal {
-            SignalSummary::Daimon { peak_depth_mm, depth_abs_mean_mm, peak_shear_mm, imprint_px } => {
+            SignalSummary::Daimon {
+                peak_depth_mm,
+                depth_abs_mean_mm,
+                peak_shear_mm,
+                imprint_px,
+            } => {
                 rows.push(("peak depth".into(), format!("{peak_depth_mm:.4} mm")));
-                rows.push(("|depth| mean".into(), format!("{depth_abs_mean_mm:.5} mm (contact gate 0.003)")));
+                rows.push((
+                    "|depth| mean".into(),
+                    format!("{depth_abs_mean_mm:.5} mm (contact gate 0.003)"),
+                ));
                 rows.push(("peak shear".into(), format!("{peak_shear_mm:.4} mm")));
-                rows.push(("imprint".into(), format!("{imprint_px} px of 224x224 above half the peak")));
+                rows.push((
+                    "imprint".into(),
+                    format!("{imprint_px} px of 224x224 above half the peak"),
+                ));
             }
-            SignalSummary::EFlesh { field_change_ut, magnitude_ut } => {
+            SignalSummary::EFlesh {
+                field_change_ut,
+                magnitude_ut,
+            } => {
                 for (i, (b, m)) in field_change_ut.iter().zip(magnitude_ut).enumerate() {
                     rows.push((
                         format!("magnetometer {i}"),
-                        format!("dB = ({:8.1}, {:8.1}, {:8.1}) uT, |dB| = {:8.1} uT", b[0], b[1], b[2], m),
+                        format!(
+                            "dB = ({:8.1}, {:8.1}, {:8.1}) uT, |dB| = {:8.1} uT",
+                            b[0], b[1], b[2], m
+                        ),
                     ));
                 }
             }
-            SignalSummary::FlexiTac { taxel_sum, grid_mean, active_taxels, raw_max, peak_taxel } => {
+            SignalSummary::FlexiTac {
+                taxel_sum,
+                grid_mean,
+                active_taxels,
+                raw_max,
+                peak_taxel,
+            } => {
                 rows.push(("taxel sum".into(), format!("{taxel_sum:.3}")));
-                rows.push(("grid mean".into(), format!("{grid_mean:.4} (contact gate 0.01)")));
+                rows.push((
+                    "grid mean".into(),
+                    format!("{grid_mean:.4} (contact gate 0.01)"),
+                ));
                 rows.push(("active taxels".into(), format!("{active_taxels} of 192")));
                 rows.push(("raw max".into(), format!("{raw_max} (of 255)")));
-                rows.push(("peak taxel".into(), format!("row {}, column {}", peak_taxel[0], peak_taxel[1])));
+                rows.push((
+                    "peak taxel".into(),
+                    format!("row {}, column {}", peak_taxel[0], peak_taxel[1]),
+                ));
             }
         }
         let w = rows.iter().map(|(k, _)| k.len()).max().unwrap_or(0);
-        rows.iter().map(|(k, v)| format!("{k:<w$}  {v}\n")).collect()
+        rows.iter()
+            .map(|(k, v)| format!("{k:<w$}  {v}\n"))
+            .collect()
     }
 }

@@ -3,7 +3,9 @@
 use std::path::Path;
 
 use anyhow::Result;
-use sensor_models::{Daimon, DaimonParams, EFlesh, EFleshParams, FlexiTac, FlexiTacParams, SensorKind, SensorModel};
+use sensor_models::{
+    Daimon, DaimonParams, EFlesh, EFleshParams, FlexiTac, FlexiTacParams, SensorKind, SensorModel,
+};
 
 /// One model per sensor, ready to observe contacts.
 #[derive(Debug)]

@@ -4,14 +4,19 @@
 use nalgebra::UnitQuaternion;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use sensor_models::{Contact, Daimon, DaimonParams, FlexiTac, FlexiTacParams, Observation, SensorModel};
+use sensor_models::{
+    Contact, Daimon, DaimonParams, FlexiTac, FlexiTacParams, Observation, SensorModel,
+};
 use sim::{ContactClass, IndentorCatalogue};
 
 /// Normal force of every press (N): mid-range of the grasp protocol.
 const FORCE: f64 = 6.0;
 
 fn catalogue() -> IndentorCatalogue {
-    IndentorCatalogue::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/indentors.toml")).unwrap()
+    IndentorCatalogue::load(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/indentors.toml"),
+    )
+    .unwrap()
 }
 
 /// Pattern normalized to unit length, so that only its shape counts, not its strength.
@@ -22,17 +27,28 @@ fn unit(v: Vec<f64>) -> Vec<f64> {
 }
 
 fn distance(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt()
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).powi(2))
+        .sum::<f64>()
+        .sqrt()
 }
 
-fn patterns(model: &dyn SensorModel, pick: impl Fn(&Observation) -> Vec<f64>) -> Vec<(String, ContactClass, Vec<f64>)> {
+fn patterns(
+    model: &dyn SensorModel,
+    pick: impl Fn(&Observation) -> Vec<f64>,
+) -> Vec<(String, ContactClass, Vec<f64>)> {
     let cat = catalogue();
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     cat.iter()
         .map(|ind| {
             let rot = UnitQuaternion::identity() * ind.orientation();
             let c = Contact::pressed(ind.shape.clone(), rot, [0.0, 0.0], FORCE);
-            (ind.name.clone(), ind.contact_class, unit(pick(&model.observe(&c, &mut rng))))
+            (
+                ind.name.clone(),
+                ind.contact_class,
+                unit(pick(&model.observe(&c, &mut rng))),
+            )
         })
         .collect()
 }
@@ -42,7 +58,12 @@ fn assert_all_distinct(name: &str, p: &[(String, ContactClass, Vec<f64>)], min: 
     for i in 0..p.len() {
         for j in i + 1..p.len() {
             let d = distance(&p[i].2, &p[j].2);
-            assert!(d > min, "{name}: {} and {} look alike (distance {d:.3})", p[i].0, p[j].0);
+            assert!(
+                d > min,
+                "{name}: {} and {} look alike (distance {d:.3})",
+                p[i].0,
+                p[j].0
+            );
         }
     }
 }
@@ -56,7 +77,10 @@ fn daimon_depth_patterns_differ_between_all_ten_indentors() {
         Observation::Daimon(d) => {
             let depth = d.channel(0);
             let peak = depth.iter().cloned().fold(0.0f32, f32::max);
-            depth.iter().map(|&v| if v > 0.5 * peak { v as f64 } else { 0.0 }).collect()
+            depth
+                .iter()
+                .map(|&v| if v > 0.5 * peak { v as f64 } else { 0.0 })
+                .collect()
         }
         _ => unreachable!(),
     });
@@ -65,7 +89,11 @@ fn daimon_depth_patterns_differ_between_all_ten_indentors() {
     let size = |v: &[f64]| v.iter().filter(|&&x| x > 0.0).count();
     let ball = p.iter().find(|x| x.1 == ContactClass::Point).unwrap();
     for other in p.iter().filter(|x| x.1 != ContactClass::Point) {
-        assert!(size(&ball.2) < size(&other.2), "{} imprint not larger than the point contact's", other.0);
+        assert!(
+            size(&ball.2) < size(&other.2),
+            "{} imprint not larger than the point contact's",
+            other.0
+        );
     }
 }
 

@@ -69,7 +69,12 @@ impl Contact {
         let dir = inv.rotation * Vector3::z();
         // Lowest point along the pad normal: the support point in -z, in the pad frame.
         let lowest = self.pose * self.shape.support_point(&(-dir));
-        Relief { contact: self, inv, dir, lowest_z: lowest.z }
+        Relief {
+            contact: self,
+            inv,
+            dir,
+            lowest_z: lowest.z,
+        }
     }
 }
 
@@ -125,7 +130,12 @@ pub struct Grid {
 impl Grid {
     /// A grid of `nx` x `ny` cells covering `width` x `height` (m), centred on the origin.
     pub fn covering(width: f64, height: f64, nx: usize, ny: usize) -> Self {
-        Self { nx, ny, dx: width / nx as f64, dy: height / ny as f64 }
+        Self {
+            nx,
+            ny,
+            dx: width / nx as f64,
+            dy: height / ny as f64,
+        }
     }
 
     /// Centre x of column `i` (m).
@@ -161,7 +171,12 @@ mod tests {
 
     #[test]
     fn sphere_relief_is_its_cap() {
-        let c = Contact::pressed(Shape::Sphere { radius: 0.005 }, UnitQuaternion::identity(), [0.001, 0.0], 1.0);
+        let c = Contact::pressed(
+            Shape::Sphere { radius: 0.005 },
+            UnitQuaternion::identity(),
+            [0.001, 0.0],
+            1.0,
+        );
         let r = c.relief();
         assert!(r.at(0.001, 0.0).abs() < 1e-12);
         let expect = 0.005 - (0.005f64.powi(2) - 0.003f64.powi(2)).sqrt();
@@ -173,7 +188,15 @@ mod tests {
     fn a_cylinder_on_its_side_has_a_line_of_lowest_points() {
         // Body z (the axis) turned onto pad x.
         let rot = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), FRAC_PI_2);
-        let c = Contact::pressed(Shape::Cylinder { radius: 0.004, half_length: 0.015 }, rot, [0.0, 0.0], 1.0);
+        let c = Contact::pressed(
+            Shape::Cylinder {
+                radius: 0.004,
+                half_length: 0.015,
+            },
+            rot,
+            [0.0, 0.0],
+            1.0,
+        );
         let r = c.relief();
         for x in [-0.01, 0.0, 0.012] {
             assert!(r.at(x, 0.0).abs() < 1e-9, "x = {x}: {}", r.at(x, 0.0));

@@ -18,13 +18,13 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
+use crate::SensorModel;
 use crate::contact::{Contact, Grid};
 use crate::elastic::{HalfSpace, HalfSpaceSolution};
 use crate::error::ParamError;
 use crate::observation::{DAIMON_SIZE, DaimonObservation, Observation, SensorKind};
 use crate::params::{Checker, builtin, load_toml, parse_toml};
 use crate::traction::traction;
-use crate::SensorModel;
 
 /// Every Daimon model parameter (`assets/sensors/daimon.toml` documents each).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -67,7 +67,8 @@ impl DaimonParams {
         let origin = builtin("daimon.toml");
         let p: Self = parse_toml(include_str!("../../assets/sensors/daimon.toml"), &origin)
             .expect("the shipped daimon.toml parses");
-        p.validate(&origin).expect("the shipped daimon.toml is in range");
+        p.validate(&origin)
+            .expect("the shipped daimon.toml is in range");
         p
     }
 
@@ -83,18 +84,39 @@ impl DaimonParams {
         Checker::new(origin)
             .positive("width", self.width, 0.2, "m")
             .within("youngs_modulus", self.youngs_modulus, 1e3, 1e9, "Pa")
-            .within("poisson_ratio", self.poisson_ratio, 0.0, 0.499, "(dimensionless; 0.5 is singular for Cerruti's shear terms)")
+            .within(
+                "poisson_ratio",
+                self.poisson_ratio,
+                0.0,
+                0.499,
+                "(dimensionless; 0.5 is singular for Cerruti's shear terms)",
+            )
             .positive("thickness", self.thickness, 0.05, "m")
             .within("friction", self.friction, 0.0, 5.0, "")
             .count("solver_cells", self.solver_cells, 8, 512)
             .positive("solver_tolerance", self.solver_tolerance, 0.1, "")
-            .count("solver_max_iterations", self.solver_max_iterations, 1, 100_000)
+            .count(
+                "solver_max_iterations",
+                self.solver_max_iterations,
+                1,
+                100_000,
+            )
             .within("blur_px", self.blur_px, 0.0, 20.0, "px")
             .within("depth_step_mm", self.depth_step_mm, 0.0, 1.0, "mm")
             .within("depth_noise_mm", self.depth_noise_mm, 0.0, 1.0, "mm")
             .within("shear_noise_mm", self.shear_noise_mm, 0.0, 1.0, "mm")
-            .positive("composite_depth_full_scale_mm", self.composite_depth_full_scale_mm, 100.0, "mm")
-            .positive("composite_shear_full_scale_mm", self.composite_shear_full_scale_mm, 100.0, "mm")
+            .positive(
+                "composite_depth_full_scale_mm",
+                self.composite_depth_full_scale_mm,
+                100.0,
+                "mm",
+            )
+            .positive(
+                "composite_shear_full_scale_mm",
+                self.composite_shear_full_scale_mm,
+                100.0,
+                "mm",
+            )
             .finish()
     }
 }
@@ -127,7 +149,11 @@ impl Daimon {
         let grid = Grid::covering(params.width, params.width, n, n);
         let solver = HalfSpace::new(grid, params.youngs_modulus, params.poisson_ratio);
         let blur = gaussian_taps(params.blur_px);
-        Self { params, solver, blur }
+        Self {
+            params,
+            solver,
+            blur,
+        }
     }
 
     /// The model's parameters.
@@ -137,12 +163,22 @@ impl Daimon {
 
     /// The 224 x 224 output grid over the sensing area.
     pub fn output_grid(&self) -> Grid {
-        Grid::covering(self.params.width, self.params.width, DAIMON_SIZE, DAIMON_SIZE)
+        Grid::covering(
+            self.params.width,
+            self.params.width,
+            DAIMON_SIZE,
+            DAIMON_SIZE,
+        )
     }
 
     fn solve(&self, contact: &Contact) -> HalfSpaceSolution {
         let relief = contact.relief().sample(self.solver.grid());
-        self.solver.solve(&relief, contact.normal_force, self.params.solver_tolerance, self.params.solver_max_iterations)
+        self.solver.solve(
+            &relief,
+            contact.normal_force,
+            self.params.solver_tolerance,
+            self.params.solver_max_iterations,
+        )
     }
 
     /// The noise-free deformation field of `contact`.
@@ -150,7 +186,12 @@ impl Daimon {
         let n_out = DAIMON_SIZE * DAIMON_SIZE;
         if !contact.is_touching() {
             let solution = self.solve(contact);
-            return DaimonField { solution, depth: vec![0.0; n_out], shear_x: vec![0.0; n_out], shear_y: vec![0.0; n_out] };
+            return DaimonField {
+                solution,
+                depth: vec![0.0; n_out],
+                shear_x: vec![0.0; n_out],
+                shear_y: vec![0.0; n_out],
+            };
         }
         let solution = self.solve(contact);
         let p = &solution.contact.pressure;
@@ -163,7 +204,11 @@ impl Daimon {
         let shear_y = upsample(&disp.uy, &coarse, &out);
         // Inside (and just around) the contact the gel takes the indentor's exact shape at the
         // output resolution: depth >= approach - relief wherever the indentor is lower.
-        let touching = dilate(&p.iter().map(|&v| v > 0.0).collect::<Vec<_>>(), coarse.nx, coarse.ny);
+        let touching = dilate(
+            &p.iter().map(|&v| v > 0.0).collect::<Vec<_>>(),
+            coarse.nx,
+            coarse.ny,
+        );
         let relief = contact.relief();
         let approach = solution.contact.approach;
         let scale = coarse.nx as f64 / out.nx as f64;
@@ -177,7 +222,12 @@ impl Daimon {
                 }
             }
         }
-        DaimonField { solution, depth, shear_x, shear_y }
+        DaimonField {
+            solution,
+            depth,
+            shear_x,
+            shear_y,
+        }
     }
 
     /// The observation the camera and vendor software would report for `field`.
@@ -191,7 +241,11 @@ impl Daimon {
         let step = p.depth_step_mm as f32;
         for v in depth.iter_mut() {
             let noisy = *v + p.depth_noise_mm as f32 * rng.sample::<f32, _>(StandardNormal);
-            *v = if step > 0.0 { (noisy / step).round() * step } else { noisy };
+            *v = if step > 0.0 {
+                (noisy / step).round() * step
+            } else {
+                noisy
+            };
         }
         for v in sx.iter_mut().chain(sy.iter_mut()) {
             *v += p.shear_noise_mm as f32 * rng.sample::<f32, _>(StandardNormal);
@@ -224,7 +278,11 @@ impl SensorModel for Daimon {
     }
 
     fn indentation(&self, contact: &Contact) -> f64 {
-        if contact.is_touching() { self.solve(contact).contact.approach } else { 0.0 }
+        if contact.is_touching() {
+            self.solve(contact).contact.approach
+        } else {
+            0.0
+        }
     }
 
     fn force_at_indentation(&self, contact: &Contact, depth: f64) -> f64 {
@@ -242,7 +300,11 @@ pub(crate) fn bisect_force(approach: impl Fn(f64) -> f64, depth: f64) -> f64 {
     let (mut lo, mut hi) = (1e-6f64.ln(), 1e4f64.ln());
     for _ in 0..60 {
         let mid = 0.5 * (lo + hi);
-        if approach(mid.exp()) < depth { lo = mid } else { hi = mid }
+        if approach(mid.exp()) < depth {
+            lo = mid
+        } else {
+            hi = mid
+        }
         if hi - lo < 1e-6 {
             break;
         }
@@ -277,7 +339,16 @@ fn dilate(mask: &[bool], nx: usize, ny: usize) -> Vec<bool> {
     for j in 0..ny {
         for i in 0..nx {
             if mask[j * nx + i] {
-                for (dj, di) in [(-1i64, 0i64), (1, 0), (0, -1), (0, 1), (-1, -1), (-1, 1), (1, -1), (1, 1)] {
+                for (dj, di) in [
+                    (-1i64, 0i64),
+                    (1, 0),
+                    (0, -1),
+                    (0, 1),
+                    (-1, -1),
+                    (-1, 1),
+                    (1, -1),
+                    (1, 1),
+                ] {
                     let (y, x) = (j as i64 + dj, i as i64 + di);
                     if y >= 0 && x >= 0 && (y as usize) < ny && (x as usize) < nx {
                         out[y as usize * nx + x as usize] = true;
@@ -295,7 +366,9 @@ fn gaussian_taps(sigma: f64) -> Vec<f32> {
         return vec![1.0];
     }
     let r = (3.0 * sigma).ceil() as i64;
-    let taps: Vec<f64> = (-r..=r).map(|k| (-(k * k) as f64 / (2.0 * sigma * sigma)).exp()).collect();
+    let taps: Vec<f64> = (-r..=r)
+        .map(|k| (-(k * k) as f64 / (2.0 * sigma * sigma)).exp())
+        .collect();
     let s: f64 = taps.iter().sum();
     taps.iter().map(|t| (t / s) as f32).collect()
 }
@@ -315,7 +388,11 @@ fn blur(img: &[f32], n: usize, taps: &[f32]) -> Vec<f32> {
         line[r..r + n].copy_from_slice(row);
         line[r + n..].fill(row[n - 1]);
         for (i, out) in tmp[j * n..(j + 1) * n].iter_mut().enumerate() {
-            *out = taps.iter().zip(&line[i..i + taps.len()]).map(|(t, v)| t * v).sum();
+            *out = taps
+                .iter()
+                .zip(&line[i..i + taps.len()])
+                .map(|(t, v)| t * v)
+                .sum();
         }
     }
     let mut dst = vec![0.0f32; n * n];
@@ -361,7 +438,11 @@ pub fn composite(obs: &DaimonObservation, params: &DaimonParams) -> Vec<u8> {
             let (d, sx, sy) = (sample(0, u, v), sample(1, u, v), sample(2, u, v));
             // Depth: a black-red-yellow-white heat ramp.
             let t = d / depth_fs;
-            put(px, py, [unit(3.0 * t), unit(3.0 * t - 1.0), unit(3.0 * t - 2.0)]);
+            put(
+                px,
+                py,
+                [unit(3.0 * t), unit(3.0 * t - 1.0), unit(3.0 * t - 2.0)],
+            );
             // Deformation magnitude, grey.
             let m = (d * d + sx * sx + sy * sy).sqrt() / depth_fs;
             let g = unit(m);
@@ -423,7 +504,12 @@ mod tests {
     use rand::SeedableRng;
 
     fn ball(force: f64) -> Contact {
-        Contact::pressed(Shape::Sphere { radius: 0.004 }, UnitQuaternion::identity(), [0.0, 0.0], force)
+        Contact::pressed(
+            Shape::Sphere { radius: 0.004 },
+            UnitQuaternion::identity(),
+            [0.0, 0.0],
+            force,
+        )
     }
 
     #[test]
@@ -436,7 +522,10 @@ mod tests {
         let d: Vec<f64> = forces.iter().map(|&f| m.indentation(&ball(f))).collect();
         for (f, d) in forces.iter().zip(&d) {
             let hertz = (9.0 * f * f / (16.0 * 0.004 * e_star * e_star)).cbrt();
-            assert!((d / hertz - 1.0).abs() < 0.03, "F {f} N: {d} m vs Hertz {hertz} m");
+            assert!(
+                (d / hertz - 1.0).abs() < 0.03,
+                "F {f} N: {d} m vs Hertz {hertz} m"
+            );
         }
         let slope = (forces[3] / forces[0]).ln() / (d[3] / d[0]).ln();
         assert!((slope - 1.5).abs() < 0.04, "log F / log d slope {slope}");
@@ -462,11 +551,17 @@ mod tests {
             let field = m.field(&ball(f));
             let approach = field.solution.contact.approach;
             let peak = field.depth.iter().cloned().fold(0.0, f64::max);
-            assert!((peak / approach - 1.0).abs() < 0.01, "{f} N: peak {peak} m, approach {approach} m");
+            assert!(
+                (peak / approach - 1.0).abs() < 0.01,
+                "{f} N: peak {peak} m, approach {approach} m"
+            );
             // The reported (blurred, noisy, quantized) image keeps it within a few percent.
             let obs = m.image(&field, &mut rng);
             let shown = obs.channel(0).iter().cloned().fold(0.0f32, f32::max) as f64 * 1e-3;
-            assert!((shown / approach - 1.0).abs() < 0.06, "{f} N: image peak {shown} m vs {approach} m");
+            assert!(
+                (shown / approach - 1.0).abs() < 0.06,
+                "{f} N: image peak {shown} m vs {approach} m"
+            );
         }
     }
 
@@ -474,7 +569,14 @@ mod tests {
     fn a_flat_punch_presses_a_flat_floor() {
         // A rigid flat face: the gel under it is pushed down uniformly by the approach.
         let m = Daimon::new(DaimonParams::builtin());
-        let c = Contact::pressed(Shape::Cuboid { half_extents: [0.004, 0.004, 0.01] }, UnitQuaternion::identity(), [0.0, 0.0], 3.0);
+        let c = Contact::pressed(
+            Shape::Cuboid {
+                half_extents: [0.004, 0.004, 0.01],
+            },
+            UnitQuaternion::identity(),
+            [0.0, 0.0],
+            3.0,
+        );
         let f = m.field(&c);
         let d = f.solution.contact.approach;
         let g = m.output_grid();
@@ -482,7 +584,10 @@ mod tests {
             let i = ((x + 0.012) / g.dx) as usize;
             let j = ((y + 0.012) / g.dy) as usize;
             let v = f.depth[j * g.nx + i];
-            assert!((v / d - 1.0).abs() < 0.01, "depth {v} at ({x}, {y}) vs approach {d}");
+            assert!(
+                (v / d - 1.0).abs() < 0.01,
+                "depth {v} at ({x}, {y}) vs approach {d}"
+            );
         }
         // Outside the punch the gel sinks in less, falling off with distance.
         let at = |x: f64| f.depth[(g.ny / 2) * g.nx + ((x + 0.012) / g.dx) as usize];
@@ -497,10 +602,18 @@ mod tests {
             let mut c = ball(3.0);
             c.slip = [sx, sy];
             c.sliding = true;
-            let Observation::Daimon(o) = m.observe(&c, &mut rng) else { unreachable!() };
-            let (ux, uy): (f64, f64) = (o.channel(1).iter().map(|&v| v as f64).sum(), o.channel(2).iter().map(|&v| v as f64).sum());
+            let Observation::Daimon(o) = m.observe(&c, &mut rng) else {
+                unreachable!()
+            };
+            let (ux, uy): (f64, f64) = (
+                o.channel(1).iter().map(|&v| v as f64).sum(),
+                o.channel(2).iter().map(|&v| v as f64).sum(),
+            );
             let cos = (ux * sx + uy * sy) / (ux.hypot(uy) * sx.hypot(sy));
-            assert!(cos > 0.99, "slip ({sx}, {sy}): mean shear ({ux}, {uy}), cos {cos}");
+            assert!(
+                cos > 0.99,
+                "slip ({sx}, {sy}): mean shear ({ux}, {uy}), cos {cos}"
+            );
         }
         // Sticking contacts shear along the tangential force, less than sliding ones.
         let mut stick = ball(3.0);
@@ -517,15 +630,29 @@ mod tests {
     fn no_contact_is_noise_only() {
         let m = Daimon::new(DaimonParams::builtin());
         let mut rng = ChaCha8Rng::seed_from_u64(8);
-        let Observation::Daimon(o) = m.observe(&ball(0.0), &mut rng) else { unreachable!() };
+        let Observation::Daimon(o) = m.observe(&ball(0.0), &mut rng) else {
+            unreachable!()
+        };
         let p = m.params();
         // Below the paper's contact gate (|depth| mean > 0.003) by a wide margin.
-        assert!(mean_abs(&o.channel(0)) < 0.001, "{}", mean_abs(&o.channel(0)));
-        let sd = |v: &[f32]| (v.iter().map(|x| (*x as f64).powi(2)).sum::<f64>() / v.len() as f64).sqrt();
+        assert!(
+            mean_abs(&o.channel(0)) < 0.001,
+            "{}",
+            mean_abs(&o.channel(0))
+        );
+        let sd = |v: &[f32]| {
+            (v.iter().map(|x| (*x as f64).powi(2)).sum::<f64>() / v.len() as f64).sqrt()
+        };
         let s = sd(&o.channel(1));
-        assert!((s / p.shear_noise_mm - 1.0).abs() < 0.1, "shear noise {s} mm vs {}", p.shear_noise_mm);
+        assert!(
+            (s / p.shear_noise_mm - 1.0).abs() < 0.1,
+            "shear noise {s} mm vs {}",
+            p.shear_noise_mm
+        );
         // A light touch is far above the gate.
-        let Observation::Daimon(t) = m.observe(&ball(0.5), &mut rng) else { unreachable!() };
+        let Observation::Daimon(t) = m.observe(&ball(0.5), &mut rng) else {
+            unreachable!()
+        };
         assert!(mean_abs(&t.channel(0)) > 0.003);
     }
 
@@ -533,11 +660,18 @@ mod tests {
     fn composite_has_the_policy_shape_and_shows_the_contact() {
         let m = Daimon::new(DaimonParams::builtin());
         let mut rng = ChaCha8Rng::seed_from_u64(1);
-        let Observation::Daimon(o) = m.observe(&ball(3.0), &mut rng) else { unreachable!() };
+        let Observation::Daimon(o) = m.observe(&ball(3.0), &mut rng) else {
+            unreachable!()
+        };
         let img = m.composite(&o);
         assert_eq!(img.len(), 240 * 320 * 3);
         // The depth panel is bright at its centre (the contact) and dark at its corner.
         let px = |x: usize, y: usize| img[(y * 320 + x) * 3] as u32;
-        assert!(px(80, 60) > 200 && px(2, 2) < 40, "{} {}", px(80, 60), px(2, 2));
+        assert!(
+            px(80, 60) > 200 && px(2, 2) < 40,
+            "{} {}",
+            px(80, 60),
+            px(2, 2)
+        );
     }
 }

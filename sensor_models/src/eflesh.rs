@@ -20,13 +20,13 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
+use crate::SensorModel;
 use crate::contact::{Contact, Grid};
 use crate::elastic::WinklerLayer;
 use crate::error::ParamError;
 use crate::observation::{EFLESH_CHANNELS, EFleshObservation, Observation, SensorKind};
 use crate::params::{Checker, builtin, load_toml, parse_toml};
 use crate::traction::traction;
-use crate::SensorModel;
 
 /// Number of magnetometers (and magnets).
 pub const MAGNETOMETERS: usize = 5;
@@ -78,7 +78,8 @@ impl EFleshParams {
         let origin = builtin("eflesh.toml");
         let p: Self = parse_toml(include_str!("../../assets/sensors/eflesh.toml"), &origin)
             .expect("the shipped eflesh.toml parses");
-        p.validate(&origin).expect("the shipped eflesh.toml is in range");
+        p.validate(&origin)
+            .expect("the shipped eflesh.toml is in range");
         p
     }
 
@@ -95,7 +96,13 @@ impl EFleshParams {
         c.positive("width", self.width, 0.2, "m")
             .positive("flesh_thickness", self.flesh_thickness, 0.1, "m")
             .within("flesh_modulus", self.flesh_modulus, 1e2, 1e9, "Pa")
-            .within("flesh_shear_modulus", self.flesh_shear_modulus, 1e2, 1e9, "Pa")
+            .within(
+                "flesh_shear_modulus",
+                self.flesh_shear_modulus,
+                1e2,
+                1e9,
+                "Pa",
+            )
             .within("friction", self.friction, 0.0, 5.0, "")
             .count("cells", self.cells, 4, 1024)
             .within("load_spread", self.load_spread, 0.0, 10.0, "")
@@ -113,10 +120,20 @@ impl EFleshParams {
             ("magnet_offsets", self.magnet_offsets.len()),
             ("magnet_polarity", self.magnet_polarity.len()),
         ] {
-            c.require(field, n == MAGNETOMETERS, "exactly 5 entries, one per magnetometer", format!("{n} entries"));
+            c.require(
+                field,
+                n == MAGNETOMETERS,
+                "exactly 5 entries, one per magnetometer",
+                format!("{n} entries"),
+            );
         }
         for p in &self.magnet_polarity {
-            c.require("magnet_polarity", *p == 1.0 || *p == -1.0, "+1 or -1", p.to_string());
+            c.require(
+                "magnet_polarity",
+                *p == 1.0 || *p == -1.0,
+                "+1 or -1",
+                p.to_string(),
+            );
         }
         for (i, v) in self.noise_ut.iter().enumerate() {
             c.within(&format!("noise_ut[{i}]"), *v, 0.0, 1e3, "uT");
@@ -162,13 +179,21 @@ impl EFlesh {
     pub fn new(params: EFleshParams) -> Self {
         let t = params.flesh_thickness;
         let grid = Grid::covering(params.width, params.width, params.cells, params.cells);
-        let chips = std::array::from_fn(|i| Vector3::new(params.magnetometers[i][0], params.magnetometers[i][1], -t));
+        let chips = std::array::from_fn(|i| {
+            Vector3::new(params.magnetometers[i][0], params.magnetometers[i][1], -t)
+        });
         let magnets = std::array::from_fn(|i| {
             let [cx, cy] = params.magnetometers[i];
             let [ox, oy] = params.magnet_offsets[i];
             Vector3::new(cx + ox, cy + oy, -t + params.magnet_height)
         });
-        let mut model = Self { params, grid, magnets, chips, rest: [0.0; EFLESH_CHANNELS] };
+        let mut model = Self {
+            params,
+            grid,
+            magnets,
+            chips,
+            rest: [0.0; EFLESH_CHANNELS],
+        };
         model.rest = model.field_with(&[Vector3::zeros(); MAGNETOMETERS]);
         model
     }
@@ -185,7 +210,9 @@ impl EFlesh {
     }
 
     fn layer(&self) -> WinklerLayer {
-        WinklerLayer { modulus: self.params.flesh_modulus / self.params.flesh_thickness }
+        WinklerLayer {
+            modulus: self.params.flesh_modulus / self.params.flesh_thickness,
+        }
     }
 
     /// Field (T) at the chips with the magnets displaced by `disp`.
@@ -195,7 +222,8 @@ impl EFlesh {
         for (c, chip) in self.chips.iter().enumerate() {
             let mut b = bg;
             for (m, pos) in self.magnets.iter().enumerate() {
-                let moment = Vector3::z() * (self.params.magnet_moment * self.params.magnet_polarity[m]);
+                let moment =
+                    Vector3::z() * (self.params.magnet_moment * self.params.magnet_polarity[m]);
                 b += dipole_field(&moment, &(pos + disp[m]), chip);
             }
             out[3 * c..3 * c + 3].copy_from_slice(b.as_slice());
@@ -207,11 +235,17 @@ impl EFlesh {
     pub fn state(&self, contact: &Contact) -> EFleshState {
         let zero = [Vector3::zeros(); MAGNETOMETERS];
         if !contact.is_touching() {
-            return EFleshState { approach: 0.0, magnet_displacement: zero, field: self.rest };
+            return EFleshState {
+                approach: 0.0,
+                magnet_displacement: zero,
+                field: self.rest,
+            };
         }
         let p = &self.params;
         let relief = contact.relief().sample(&self.grid);
-        let sol = self.layer().solve(&relief, self.grid.cell_area(), contact.normal_force);
+        let sol = self
+            .layer()
+            .solve(&relief, self.grid.cell_area(), contact.normal_force);
         let (qx, qy) = traction(contact, &sol.pressure, p.friction);
         let k = self.layer().modulus;
         let t = p.flesh_thickness;
@@ -242,7 +276,11 @@ impl EFlesh {
             let down = (w * frac).min(0.9 * h);
             disp[m] = Vector3::new(ux * frac, uy * frac, -down);
         }
-        EFleshState { approach: sol.approach, magnet_displacement: disp, field: self.field_with(&disp) }
+        EFleshState {
+            approach: sol.approach,
+            magnet_displacement: disp,
+            field: self.field_with(&disp),
+        }
     }
 
     /// The reading for `state`: quantized, noisy chip output minus the rest baseline (uT).
@@ -252,8 +290,13 @@ impl EFlesh {
         for (ch, out) in field_ut.iter_mut().enumerate() {
             let axis = ch % 3;
             let step = if axis == 2 { p.step_z_ut } else { p.step_xy_ut };
-            let noisy = state.field[ch] * 1e6 + p.noise_ut[axis] * rng.sample::<f64, _>(StandardNormal);
-            let chip = if step > 0.0 { (noisy / step).round() * step } else { noisy };
+            let noisy =
+                state.field[ch] * 1e6 + p.noise_ut[axis] * rng.sample::<f64, _>(StandardNormal);
+            let chip = if step > 0.0 {
+                (noisy / step).round() * step
+            } else {
+                noisy
+            };
             *out = (chip - self.rest[ch] * 1e6) as f32;
         }
         EFleshObservation { field_ut }
@@ -274,7 +317,9 @@ impl SensorModel for EFlesh {
             return 0.0;
         }
         let relief = contact.relief().sample(&self.grid);
-        self.layer().solve(&relief, self.grid.cell_area(), contact.normal_force).approach
+        self.layer()
+            .solve(&relief, self.grid.cell_area(), contact.normal_force)
+            .approach
     }
 
     fn force_at_indentation(&self, contact: &Contact, depth: f64) -> f64 {
@@ -311,8 +356,14 @@ mod tests {
         let rest = m.rest_field_ut();
         for c in 0..MAGNETOMETERS {
             let (x, y, z) = (rest[3 * c], rest[3 * c + 1], rest[3 * c + 2]);
-            assert!((6_000.0..=13_000.0).contains(&z.abs()), "chip {c}: z {z} uT");
-            assert!(x.abs() < 5_000.0 && y.abs() < 5_000.0, "chip {c}: x {x}, y {y} uT");
+            assert!(
+                (6_000.0..=13_000.0).contains(&z.abs()),
+                "chip {c}: z {z} uT"
+            );
+            assert!(
+                x.abs() < 5_000.0 && y.abs() < 5_000.0,
+                "chip {c}: x {x}, y {y} uT"
+            );
         }
     }
 
@@ -320,25 +371,41 @@ mod tests {
     fn winkler_ball_force_grows_as_indentation_squared() {
         // A ball on a bed of springs: F = k pi R d^2 while the contact stays on the pad.
         let m = EFlesh::new(EFleshParams::builtin());
-        let c = Contact::pressed(Shape::Sphere { radius: 0.006 }, UnitQuaternion::identity(), [0.0, 0.0], 1.0);
+        let c = Contact::pressed(
+            Shape::Sphere { radius: 0.006 },
+            UnitQuaternion::identity(),
+            [0.0, 0.0],
+            1.0,
+        );
         let d: Vec<f64> = [0.25e-3, 0.5e-3, 1.0e-3].to_vec();
         let f: Vec<f64> = d.iter().map(|&d| m.force_at_indentation(&c, d)).collect();
         let slope = (f[2] / f[0]).ln() / (d[2] / d[0]).ln();
         assert!((slope - 2.0).abs() < 0.05, "slope {slope}");
         let k = m.params().flesh_modulus / m.params().flesh_thickness;
         let closed = k * std::f64::consts::PI * 0.006 * d[1] * d[1];
-        assert!((f[1] / closed - 1.0).abs() < 0.05, "{} N vs {closed} N", f[1]);
+        assert!(
+            (f[1] / closed - 1.0).abs() < 0.05,
+            "{} N vs {closed} N",
+            f[1]
+        );
     }
 
     #[test]
     fn no_contact_reads_noise_only() {
         let m = EFlesh::new(EFleshParams::builtin());
-        let c = Contact::pressed(Shape::Sphere { radius: 0.004 }, UnitQuaternion::identity(), [0.0, 0.0], 0.0);
+        let c = Contact::pressed(
+            Shape::Sphere { radius: 0.004 },
+            UnitQuaternion::identity(),
+            [0.0, 0.0],
+            0.0,
+        );
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let mut sum_sq = [0.0; EFLESH_CHANNELS];
         let n = 400;
         for _ in 0..n {
-            let Observation::EFlesh(o) = m.observe(&c, &mut rng) else { unreachable!() };
+            let Observation::EFlesh(o) = m.observe(&c, &mut rng) else {
+                unreachable!()
+            };
             for (s, v) in sum_sq.iter_mut().zip(o.field_ut) {
                 *s += (v as f64).powi(2);
             }
@@ -347,10 +414,17 @@ mod tests {
             let rms = (s / n as f64).sqrt();
             let axis = ch % 3;
             let sd = m.params().noise_ut[axis];
-            let step = if axis == 2 { m.params().step_z_ut } else { m.params().step_xy_ut };
+            let step = if axis == 2 {
+                m.params().step_z_ut
+            } else {
+                m.params().step_xy_ut
+            };
             // Noise plus quantization error (uniform, step / sqrt 12), nothing else.
             let expect = (sd * sd + step * step / 12.0).sqrt();
-            assert!(rms < 1.5 * expect + 0.5 * step, "channel {ch}: rms {rms} uT vs {expect}");
+            assert!(
+                rms < 1.5 * expect + 0.5 * step,
+                "channel {ch}: rms {rms} uT vs {expect}"
+            );
         }
     }
 
@@ -360,13 +434,23 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let mut last = 0.0;
         for f in [0.5, 2.0, 8.0] {
-            let c = Contact::pressed(Shape::Sphere { radius: 0.004 }, UnitQuaternion::identity(), [0.0, 0.0], f);
-            let Observation::EFlesh(o) = m.observe(&c, &mut rng) else { unreachable!() };
+            let c = Contact::pressed(
+                Shape::Sphere { radius: 0.004 },
+                UnitQuaternion::identity(),
+                [0.0, 0.0],
+                f,
+            );
+            let Observation::EFlesh(o) = m.observe(&c, &mut rng) else {
+                unreachable!()
+            };
             let peak = o.field_ut.iter().fold(0.0f32, |a, v| a.max(v.abs())) as f64;
             assert!(peak > last, "{f} N: peak change {peak} uT not above {last}");
             last = peak;
         }
         // SENSOR_FACTS: changes of about 84 uT at light load up to thousands at heavy load.
-        assert!((300.0..20_000.0).contains(&last), "peak change at 8 N: {last} uT");
+        assert!(
+            (300.0..20_000.0).contains(&last),
+            "peak change at 8 N: {last} uT"
+        );
     }
 }

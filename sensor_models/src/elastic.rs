@@ -53,7 +53,10 @@ impl WinklerLayer {
     pub fn solve(&self, relief: &[f64], cell_area: f64, force: f64) -> ContactSolution {
         let mut sorted: Vec<f64> = relief.iter().copied().filter(|h| h.is_finite()).collect();
         if force <= 0.0 || sorted.is_empty() {
-            return ContactSolution { approach: 0.0, pressure: vec![0.0; relief.len()] };
+            return ContactSolution {
+                approach: 0.0,
+                pressure: vec![0.0; relief.len()],
+            };
         }
         sorted.sort_by(f64::total_cmp);
         let target = force / (self.modulus * cell_area); // sum of (d - h_i) over touching cells
@@ -70,7 +73,10 @@ impl WinklerLayer {
                 break;
             }
         }
-        let pressure = relief.iter().map(|&h| self.modulus * (approach - h).max(0.0)).collect();
+        let pressure = relief
+            .iter()
+            .map(|&h| self.modulus * (approach - h).max(0.0))
+            .collect();
         ContactSolution { approach, pressure }
     }
 }
@@ -111,7 +117,11 @@ impl Fft2 {
     }
 
     fn run(&self, buf: &mut [Complex64], inverse: bool) {
-        let (row, col) = if inverse { (&self.row_inv, &self.col_inv) } else { (&self.row_fwd, &self.col_fwd) };
+        let (row, col) = if inverse {
+            (&self.row_inv, &self.col_inv)
+        } else {
+            (&self.row_fwd, &self.col_fwd)
+        };
         row.process(buf);
         let mut column = vec![Complex64::default(); self.h];
         for x in 0..self.w {
@@ -133,7 +143,11 @@ impl Fft2 {
 /// `ln(v + sqrt(u^2 + v^2))`, stable for negative v.
 fn ln_v_plus_r(u: f64, v: f64) -> f64 {
     let r = u.hypot(v);
-    if v >= 0.0 { (v + r).ln() } else { (u * u / (r - v)).ln() }
+    if v >= 0.0 {
+        (v + r).ln()
+    } else {
+        (u * u / (r - v)).ln()
+    }
 }
 
 /// Primitives `P(u, v)` whose mixed second derivative is the kernel named; the integral of the
@@ -159,7 +173,11 @@ mod prim {
     pub(super) fn u_r2(u: f64, v: f64) -> f64 {
         let a = if u == 0.0 { 0.0 } else { u * (v / u).atan() };
         let r2 = u * u + v * v;
-        let b = if v == 0.0 || r2 == 0.0 { 0.0 } else { 0.5 * v * r2.ln() };
+        let b = if v == 0.0 || r2 == 0.0 {
+            0.0
+        } else {
+            0.5 * v * r2.ln()
+        };
         a + b
     }
 }
@@ -182,7 +200,9 @@ pub struct HalfSpace {
 
 impl std::fmt::Debug for HalfSpace {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("HalfSpace").field("grid", &self.grid).finish_non_exhaustive()
+        f.debug_struct("HalfSpace")
+            .field("grid", &self.grid)
+            .finish_non_exhaustive()
     }
 }
 
@@ -210,12 +230,25 @@ impl HalfSpace {
         let c_tt_r = (1.0 - nu) / (2.0 * PI * shear_mod);
         let c_tt_u2 = nu / (2.0 * PI * shear_mod);
         let c_couple = -(1.0 - 2.0 * nu) / (4.0 * PI * shear_mod);
-        let mut spatial: [Vec<Complex64>; 6] = std::array::from_fn(|_| vec![Complex64::default(); w * h]);
+        let mut spatial: [Vec<Complex64>; 6] =
+            std::array::from_fn(|_| vec![Complex64::default(); w * h]);
         for iy in 0..h {
             // Offsets -(ny-1)..=(ny-1) wrap around; the offset of +-ny is never read.
-            let oy = if iy < grid.ny { iy as f64 } else if iy > grid.ny { iy as f64 - h as f64 } else { continue };
+            let oy = if iy < grid.ny {
+                iy as f64
+            } else if iy > grid.ny {
+                iy as f64 - h as f64
+            } else {
+                continue;
+            };
             for ix in 0..w {
-                let ox = if ix < grid.nx { ix as f64 } else if ix > grid.nx { ix as f64 - w as f64 } else { continue };
+                let ox = if ix < grid.nx {
+                    ix as f64
+                } else if ix > grid.nx {
+                    ix as f64 - w as f64
+                } else {
+                    continue;
+                };
                 let (x, y) = (ox * grid.dx, oy * grid.dy);
                 let i_r = cell_integral(prim::inv_r, x, y, a, b);
                 // u^2/r^3 along x, and its mirror along y (swap the roles of x and y).
@@ -236,7 +269,11 @@ impl HalfSpace {
         for s in spatial.iter_mut() {
             fft.run(s, false);
         }
-        Self { grid, fft, spectra: spatial }
+        Self {
+            grid,
+            fft,
+            spectra: spatial,
+        }
     }
 
     /// The grid this half-space is sampled on.
@@ -282,7 +319,11 @@ impl HalfSpace {
     /// All three surface displacements under pressure `p` and tangential tractions `qx`, `qy`
     /// (Pa; the traction the indentor applies to the surface).
     pub fn displacement(&self, p: &[f64], qx: &[f64], qy: &[f64]) -> SurfaceDisplacement {
-        let (sp, sx, sy) = (self.spectrum_of(p), self.spectrum_of(qx), self.spectrum_of(qy));
+        let (sp, sx, sy) = (
+            self.spectrum_of(p),
+            self.spectrum_of(qx),
+            self.spectrum_of(qy),
+        );
         // Cerruti: a tangential load along x lifts the surface ahead of it,
         // u_z = -(1 - 2 nu) Q x / (4 pi G r^2); Boussinesq: a normal load pulls the surface
         // toward it, u_x = -(1 - 2 nu) P x / (4 pi G r^2). One kernel serves both couplings.
@@ -297,21 +338,35 @@ impl HalfSpace {
     /// with `force` (N): pressure >= 0, surface conforming to the indentor where it touches,
     /// free elsewhere. Polonsky-Keer conjugate gradients, load-controlled, to a relative
     /// complementarity error `tol`.
-    pub fn solve(&self, relief: &[f64], force: f64, tol: f64, max_iter: usize) -> HalfSpaceSolution {
+    pub fn solve(
+        &self,
+        relief: &[f64],
+        force: f64,
+        tol: f64,
+        max_iter: usize,
+    ) -> HalfSpaceSolution {
         let n = self.grid.len();
         let area = self.grid.cell_area();
         let covered: Vec<bool> = relief.iter().map(|h| h.is_finite()).collect();
         let n_cov = covered.iter().filter(|&&c| c).count();
         if force <= 0.0 || n_cov == 0 {
             return HalfSpaceSolution {
-                contact: ContactSolution { approach: 0.0, pressure: vec![0.0; n] },
+                contact: ContactSolution {
+                    approach: 0.0,
+                    pressure: vec![0.0; n],
+                },
                 uz: vec![0.0; n],
                 iterations: 0,
             };
         }
         // Start from the Winkler solution: already the right shape of contact region.
-        let h_fin: Vec<f64> = relief.iter().map(|&h| if h.is_finite() { h } else { 1.0 }).collect();
-        let mut p = WinklerLayer { modulus: 1.0 }.solve(relief, area, force).pressure;
+        let h_fin: Vec<f64> = relief
+            .iter()
+            .map(|&h| if h.is_finite() { h } else { 1.0 })
+            .collect();
+        let mut p = WinklerLayer { modulus: 1.0 }
+            .solve(relief, area, force)
+            .pressure;
         let mut t = vec![0.0; n];
         let mut g = vec![0.0; n];
         let mut g_old_norm = 1.0;
@@ -340,7 +395,11 @@ impl HalfSpace {
                 }
             }
             for i in 0..n {
-                t[i] = if p[i] > 0.0 { g[i] + if conj { g_norm / g_old_norm } else { 0.0 } * t[i] } else { 0.0 };
+                t[i] = if p[i] > 0.0 {
+                    g[i] + if conj { g_norm / g_old_norm } else { 0.0 } * t[i]
+                } else {
+                    0.0
+                };
             }
             g_old_norm = g_norm.max(1e-300);
             let mut r = self.normal_displacement(&t);
@@ -379,13 +438,24 @@ impl HalfSpace {
             let scale = force / total;
             p.iter_mut().for_each(|v| *v *= scale);
             // Complementarity error: pressure times gap, relative to the load times approach.
-            let err: f64 = (0..n).filter(|&i| p[i] > 0.0).map(|i| p[i] * g[i].abs()).sum::<f64>() * area;
+            let err: f64 = (0..n)
+                .filter(|&i| p[i] > 0.0)
+                .map(|i| p[i] * g[i].abs())
+                .sum::<f64>()
+                * area;
             if err <= tol * force * approach.abs().max(1e-9) && it > 0 {
                 uz = self.normal_displacement(&p);
                 break;
             }
         }
-        HalfSpaceSolution { contact: ContactSolution { approach, pressure: p }, uz, iterations }
+        HalfSpaceSolution {
+            contact: ContactSolution {
+                approach,
+                pressure: p,
+            },
+            uz,
+            iterations,
+        }
     }
 }
 

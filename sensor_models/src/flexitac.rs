@@ -30,12 +30,14 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
+use crate::SensorModel;
 use crate::contact::{Contact, Grid};
 use crate::elastic::WinklerLayer;
 use crate::error::ParamError;
-use crate::observation::{FLEXITAC_COLS, FLEXITAC_ROWS, FlexiTacObservation, Observation, SensorKind};
+use crate::observation::{
+    FLEXITAC_COLS, FLEXITAC_ROWS, FlexiTacObservation, Observation, SensorKind,
+};
 use crate::params::{Checker, builtin, load_toml, parse_toml};
-use crate::SensorModel;
 
 /// Every FlexiTac model parameter (`assets/sensors/flexitac.toml` documents each).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -90,7 +92,8 @@ impl FlexiTacParams {
         let origin = builtin("flexitac.toml");
         let p: Self = parse_toml(include_str!("../../assets/sensors/flexitac.toml"), &origin)
             .expect("the shipped flexitac.toml parses");
-        p.validate(&origin).expect("the shipped flexitac.toml is in range");
+        p.validate(&origin)
+            .expect("the shipped flexitac.toml is in range");
         p
     }
 
@@ -104,23 +107,71 @@ impl FlexiTacParams {
     /// Checks every field against its physical range.
     pub fn validate(&self, origin: &Path) -> Result<(), ParamError> {
         Checker::new(origin)
-            .require("rows", self.rows == FLEXITAC_ROWS, "12 (the paper's 12 x 16 grid)", self.rows.to_string())
-            .require("cols", self.cols == FLEXITAC_COLS, "16 (the paper's 12 x 16 grid)", self.cols.to_string())
+            .require(
+                "rows",
+                self.rows == FLEXITAC_ROWS,
+                "12 (the paper's 12 x 16 grid)",
+                self.rows.to_string(),
+            )
+            .require(
+                "cols",
+                self.cols == FLEXITAC_COLS,
+                "16 (the paper's 12 x 16 grid)",
+                self.cols.to_string(),
+            )
             .positive("pitch", self.pitch, 0.02, "m")
             .count("subcells", self.subcells, 1, 16)
-            .within("foundation_modulus", self.foundation_modulus, 1e5, 1e13, "N/m^3")
+            .within(
+                "foundation_modulus",
+                self.foundation_modulus,
+                1e5,
+                1e13,
+                "N/m^3",
+            )
             .within("rest_conductance", self.rest_conductance, 0.0, 1.0, "S")
-            .positive("conductance_at_reference", self.conductance_at_reference, 1.0, "S")
+            .positive(
+                "conductance_at_reference",
+                self.conductance_at_reference,
+                1.0,
+                "S",
+            )
             .positive("reference_pressure", self.reference_pressure, 1e8, "Pa")
             .within("exponent", self.exponent, 0.05, 1.0, "(sub-linear)")
             .within("gain_spread", self.gain_spread, 0.0, 1.0, "")
-            .positive("reference_resistance", self.reference_resistance, 1e9, "ohm")
+            .positive(
+                "reference_resistance",
+                self.reference_resistance,
+                1e9,
+                "ohm",
+            )
             .within("driver_resistance", self.driver_resistance, 0.0, 1e6, "ohm")
-            .within("idle_column_resistance", self.idle_column_resistance, 0.0, 1e15, "ohm")
+            .within(
+                "idle_column_resistance",
+                self.idle_column_resistance,
+                0.0,
+                1e15,
+                "ohm",
+            )
             .within("mux_resistance", self.mux_resistance, 0.0, 1e6, "ohm")
-            .require("adc_bits", (8..=16).contains(&self.adc_bits), "8 to 16 bits", self.adc_bits.to_string())
-            .require("wire_shift", self.wire_shift < self.adc_bits && self.adc_bits - self.wire_shift <= 8, "a shift leaving at most 8 bits (one byte on the wire)", self.wire_shift.to_string())
-            .within("adc_noise_counts", self.adc_noise_counts, 0.0, 100.0, "counts")
+            .require(
+                "adc_bits",
+                (8..=16).contains(&self.adc_bits),
+                "8 to 16 bits",
+                self.adc_bits.to_string(),
+            )
+            .require(
+                "wire_shift",
+                self.wire_shift < self.adc_bits && self.adc_bits - self.wire_shift <= 8,
+                "a shift leaving at most 8 bits (one byte on the wire)",
+                self.wire_shift.to_string(),
+            )
+            .within(
+                "adc_noise_counts",
+                self.adc_noise_counts,
+                0.0,
+                100.0,
+                "counts",
+            )
             .within("deadband", self.deadband, 0.0, 255.0, "wire counts")
             .positive("span", self.span, 255.0, "wire counts")
             .finish()
@@ -153,10 +204,22 @@ impl FlexiTac {
     /// Builds the model.
     pub fn new(params: FlexiTacParams) -> Self {
         let (r, c, s) = (params.rows, params.cols, params.subcells);
-        let grid = Grid::covering(c as f64 * params.pitch, r as f64 * params.pitch, c * s, r * s);
+        let grid = Grid::covering(
+            c as f64 * params.pitch,
+            r as f64 * params.pitch,
+            c * s,
+            r * s,
+        );
         let mut unit = ChaCha8Rng::seed_from_u64(params.unit_seed);
-        let gain = (0..r * c).map(|_| (params.gain_spread * unit.sample::<f64, _>(StandardNormal)).exp()).collect();
-        let mut model = Self { params, grid, gain, rest_code: Vec::new() };
+        let gain = (0..r * c)
+            .map(|_| (params.gain_spread * unit.sample::<f64, _>(StandardNormal)).exp())
+            .collect();
+        let mut model = Self {
+            params,
+            grid,
+            gain,
+            rest_code: Vec::new(),
+        };
         model.rest_code = model.codes(&vec![0.0; r * c]);
         model
     }
@@ -167,7 +230,9 @@ impl FlexiTac {
     }
 
     fn layer(&self) -> WinklerLayer {
-        WinklerLayer { modulus: self.params.foundation_modulus }
+        WinklerLayer {
+            modulus: self.params.foundation_modulus,
+        }
     }
 
     fn max_code(&self) -> f64 {
@@ -181,7 +246,11 @@ impl FlexiTac {
         taxel_force
             .iter()
             .zip(&self.gain)
-            .map(|(f, g)| p.rest_conductance + g * p.conductance_at_reference * (f / area / p.reference_pressure).max(0.0).powf(p.exponent))
+            .map(|(f, g)| {
+                p.rest_conductance
+                    + g * p.conductance_at_reference
+                        * (f / area / p.reference_pressure).max(0.0).powf(p.exponent)
+            })
             .collect()
     }
 
@@ -221,9 +290,13 @@ impl FlexiTac {
                 mc[(nr + c, nr + c)] += g_drv - g_idle;
                 let mut rhs = DVector::<f64>::zeros(n);
                 rhs[nr + c] = g_drv;
-                let v = mc.lu().solve(&rhs).expect("the scanned network is non-singular");
+                let v = mc
+                    .lu()
+                    .solve(&rhs)
+                    .expect("the scanned network is non-singular");
                 // The ADC reads the sense resistor's voltage.
-                let v_adc = v[r] * p.reference_resistance / (p.reference_resistance + p.mux_resistance);
+                let v_adc =
+                    v[r] * p.reference_resistance / (p.reference_resistance + p.mux_resistance);
                 code[r * nc + c] = v_adc * self.max_code();
             }
         }
@@ -238,15 +311,25 @@ impl FlexiTac {
         let mut approach = 0.0;
         if contact.is_touching() {
             let relief = contact.relief().sample(&self.grid);
-            let sol = self.layer().solve(&relief, self.grid.cell_area(), contact.normal_force);
+            let sol = self
+                .layer()
+                .solve(&relief, self.grid.cell_area(), contact.normal_force);
             approach = sol.approach;
             for (k, pr) in sol.pressure.iter().enumerate() {
                 let (j, i) = (k / self.grid.nx, k % self.grid.nx);
                 taxel_force[(j / s) * nc + i / s] += pr * self.grid.cell_area();
             }
         }
-        let code = if contact.is_touching() { self.codes(&taxel_force) } else { self.rest_code.clone() };
-        FlexiTacState { approach, taxel_force, code }
+        let code = if contact.is_touching() {
+            self.codes(&taxel_force)
+        } else {
+            self.rest_code.clone()
+        };
+        FlexiTacState {
+            approach,
+            taxel_force,
+            code,
+        }
     }
 
     /// The frame the firmware sends and the host processes for `state`.
@@ -256,7 +339,9 @@ impl FlexiTac {
         let mut raw = Vec::with_capacity(state.code.len());
         let mut pressure = Vec::with_capacity(state.code.len());
         for (code, rest) in state.code.iter().zip(&self.rest_code) {
-            let noisy = (code + p.adc_noise_counts * rng.sample::<f64, _>(StandardNormal)).round().clamp(0.0, max);
+            let noisy = (code + p.adc_noise_counts * rng.sample::<f64, _>(StandardNormal))
+                .round()
+                .clamp(0.0, max);
             let byte = (noisy as u32 >> p.wire_shift) as u8;
             let baseline = (rest.round() as u32 >> p.wire_shift) as f64;
             let value = (byte as f64 - baseline - p.deadband).clamp(0.0, p.span) / p.span;
@@ -281,7 +366,9 @@ impl SensorModel for FlexiTac {
             return 0.0;
         }
         let relief = contact.relief().sample(&self.grid);
-        self.layer().solve(&relief, self.grid.cell_area(), contact.normal_force).approach
+        self.layer()
+            .solve(&relief, self.grid.cell_area(), contact.normal_force)
+            .approach
     }
 
     fn force_at_indentation(&self, contact: &Contact, depth: f64) -> f64 {
@@ -307,7 +394,13 @@ mod tests {
         let mut last = -1.0;
         // The 10 x 10 mm punch covers about 30 taxels; none saturates below about 8 N.
         for f in [0.5, 1.0, 2.0, 4.0, 8.0] {
-            let c = press(Shape::Cuboid { half_extents: [0.005, 0.005, 0.01] }, [0.001, -0.002], f);
+            let c = press(
+                Shape::Cuboid {
+                    half_extents: [0.005, 0.005, 0.01],
+                },
+                [0.001, -0.002],
+                f,
+            );
             let s = m.state(&c);
             let total: f64 = s.taxel_force.iter().sum();
             assert!((total / f - 1.0).abs() < 1e-9, "{total} N carried of {f} N");
@@ -324,7 +417,9 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(9);
         let c = press(Shape::Sphere { radius: 0.004 }, [0.0, 0.0], 0.0);
         for _ in 0..50 {
-            let Observation::FlexiTac(o) = m.observe(&c, &mut rng) else { unreachable!() };
+            let Observation::FlexiTac(o) = m.observe(&c, &mut rng) else {
+                unreachable!()
+            };
             assert!(o.pressure.iter().all(|&v| v == 0.0));
             for (b, rest) in o.raw.iter().zip(&m.rest_code) {
                 let base = rest / 4.0;
@@ -346,13 +441,19 @@ mod tests {
         let ghost = m.codes(&three)[9 * nc + 12];
         let rest = m.rest_code[9 * nc + 12];
         let pressed = m.codes(&three)[5 * nc + 3];
-        assert!(ghost > rest + 0.2 * (pressed - rest), "ghost {ghost} vs rest {rest}, pressed {pressed}");
+        assert!(
+            ghost > rest + 0.2 * (pressed - rest),
+            "ghost {ghost} vs rest {rest}, pressed {pressed}"
+        );
         // A taxel sharing neither row nor column with two pressed ones is barely lifted.
         let mut two = vec![0.0; 12 * 16];
         two[5 * nc + 3] = 1.0;
         two[5 * nc + 12] = 1.0;
         let lone = m.codes(&two)[9 * nc + 7];
-        assert!(lone < m.rest_code[9 * nc + 7] + 0.05 * (pressed - rest), "lone taxel {lone}");
+        assert!(
+            lone < m.rest_code[9 * nc + 7] + 0.05 * (pressed - rest),
+            "lone taxel {lone}"
+        );
     }
 
     #[test]
@@ -369,17 +470,29 @@ mod tests {
         let mut shared = alone.clone();
         shared[5 * nc + 12] = 2.0;
         let (a, b) = (m.codes(&alone)[k], m.codes(&shared)[k]);
-        assert!(b < 0.9 * a, "code {b} with a neighbour pressed vs {a} alone");
+        assert!(
+            b < 0.9 * a,
+            "code {b} with a neighbour pressed vs {a} alone"
+        );
     }
 
     #[test]
     fn winkler_flat_punch_force_is_linear_in_indentation() {
         let m = FlexiTac::new(FlexiTacParams::builtin());
-        let c = press(Shape::Cuboid { half_extents: [0.004, 0.004, 0.01] }, [0.0, 0.0], 1.0);
+        let c = press(
+            Shape::Cuboid {
+                half_extents: [0.004, 0.004, 0.01],
+            },
+            [0.0, 0.0],
+            1.0,
+        );
         let f1 = m.force_at_indentation(&c, 0.1e-3);
         let f2 = m.force_at_indentation(&c, 0.2e-3);
         assert!((f2 / f1 - 2.0).abs() < 1e-9);
         // k A d: 1.25e9 N/m^3 x 64 mm^2 x 0.1 mm.
-        assert!((f1 / (1.25e9 * 64e-6 * 0.1e-3) - 1.0).abs() < 1e-6, "{f1} N");
+        assert!(
+            (f1 / (1.25e9 * 64e-6 * 0.1e-3) - 1.0).abs() < 1e-6,
+            "{f1} N"
+        );
     }
 }

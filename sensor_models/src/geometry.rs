@@ -108,17 +108,28 @@ impl Shape {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(format!("{name} must be a positive length in metres, got {v}"))
+                Err(format!(
+                    "{name} must be a positive length in metres, got {v}"
+                ))
             }
         };
         match self {
             Shape::Sphere { radius } => pos("radius", *radius),
-            Shape::Ellipsoid { semi_axes } => semi_axes.iter().try_for_each(|&v| pos("semi_axes", v)),
-            Shape::Cylinder { radius, half_length } => {
+            Shape::Ellipsoid { semi_axes } => {
+                semi_axes.iter().try_for_each(|&v| pos("semi_axes", v))
+            }
+            Shape::Cylinder {
+                radius,
+                half_length,
+            } => {
                 pos("radius", *radius)?;
                 pos("half_length", *half_length)
             }
-            Shape::Ring { outer_radius, inner_radius, half_length } => {
+            Shape::Ring {
+                outer_radius,
+                inner_radius,
+                half_length,
+            } => {
                 pos("outer_radius", *outer_radius)?;
                 pos("inner_radius", *inner_radius)?;
                 pos("half_length", *half_length)?;
@@ -129,11 +140,19 @@ impl Shape {
                 }
                 Ok(())
             }
-            Shape::Cuboid { half_extents } => half_extents.iter().try_for_each(|&v| pos("half_extents", v)),
-            Shape::Prism { vertices, half_length } => {
+            Shape::Cuboid { half_extents } => half_extents
+                .iter()
+                .try_for_each(|&v| pos("half_extents", v)),
+            Shape::Prism {
+                vertices,
+                half_length,
+            } => {
                 pos("half_length", *half_length)?;
                 if vertices.len() < 3 {
-                    return Err(format!("a prism needs at least 3 vertices, got {}", vertices.len()));
+                    return Err(format!(
+                        "a prism needs at least 3 vertices, got {}",
+                        vertices.len()
+                    ));
                 }
                 let n = vertices.len();
                 for i in 0..n {
@@ -141,8 +160,10 @@ impl Shape {
                     let [bx, by] = vertices[(i + 1) % n];
                     let [cx, cy] = vertices[(i + 2) % n];
                     let cross = (bx - ax) * (cy - by) - (by - ay) * (cx - bx);
-                    if !(cross > 0.0) {
-                        return Err("prism vertices must form a convex polygon, counter-clockwise".into());
+                    if cross <= 0.0 || cross.is_nan() {
+                        return Err(
+                            "prism vertices must form a convex polygon, counter-clockwise".into(),
+                        );
                     }
                 }
                 Ok(())
@@ -163,11 +184,19 @@ impl Shape {
                 let ds = d.component_div(&s);
                 quadric(ds.dot(&ds), os.dot(&ds), os.dot(&os) - 1.0)
             }
-            Shape::Cylinder { radius, half_length } => {
-                intersect(round_column(o, d, *radius), slab(o.z, d.z, *half_length))
-            }
-            Shape::Ring { outer_radius, inner_radius, half_length } => {
-                let outer = intersect(round_column(o, d, *outer_radius), slab(o.z, d.z, *half_length));
+            Shape::Cylinder {
+                radius,
+                half_length,
+            } => intersect(round_column(o, d, *radius), slab(o.z, d.z, *half_length)),
+            Shape::Ring {
+                outer_radius,
+                inner_radius,
+                half_length,
+            } => {
+                let outer = intersect(
+                    round_column(o, d, *outer_radius),
+                    slab(o.z, d.z, *half_length),
+                );
                 if outer.0 > outer.1 {
                     return None;
                 }
@@ -175,7 +204,11 @@ impl Shape {
                 // Solid = outer minus the open bore: the entry is outer's entry unless that lies
                 // inside the bore, in which case the line leaves the bore and enters the wall.
                 if bore.0 < outer.0 && outer.0 < bore.1 {
-                    if bore.1 < outer.1 { (bore.1, outer.1) } else { EMPTY }
+                    if bore.1 < outer.1 {
+                        (bore.1, outer.1)
+                    } else {
+                        EMPTY
+                    }
                 } else {
                     outer
                 }
@@ -184,7 +217,10 @@ impl Shape {
                 intersect(slab(o.x, d.x, h[0]), slab(o.y, d.y, h[1])),
                 slab(o.z, d.z, h[2]),
             ),
-            Shape::Prism { vertices, half_length } => {
+            Shape::Prism {
+                vertices,
+                half_length,
+            } => {
                 let mut iv = slab(o.z, d.z, *half_length);
                 let n = vertices.len();
                 for i in 0..n {
@@ -227,14 +263,27 @@ impl Shape {
                 let u = unit(dir.component_mul(&s));
                 Point3::from(u.component_mul(&s))
             }
-            Shape::Cylinder { radius, half_length } | Shape::Ring { outer_radius: radius, half_length, .. } => {
+            Shape::Cylinder {
+                radius,
+                half_length,
+            }
+            | Shape::Ring {
+                outer_radius: radius,
+                half_length,
+                ..
+            } => {
                 let radial = unit(Vector3::new(dir.x, dir.y, 0.0)) * *radius;
                 Point3::new(radial.x, radial.y, half_length.copysign(dir.z))
             }
-            Shape::Cuboid { half_extents: h } => {
-                Point3::new(h[0].copysign(dir.x), h[1].copysign(dir.y), h[2].copysign(dir.z))
-            }
-            Shape::Prism { vertices, half_length } => {
+            Shape::Cuboid { half_extents: h } => Point3::new(
+                h[0].copysign(dir.x),
+                h[1].copysign(dir.y),
+                h[2].copysign(dir.z),
+            ),
+            Shape::Prism {
+                vertices,
+                half_length,
+            } => {
                 let best = vertices
                     .iter()
                     .max_by(|a, b| {
@@ -251,11 +300,20 @@ impl Shape {
         match self {
             Shape::Sphere { radius } => *radius,
             Shape::Ellipsoid { semi_axes } => semi_axes.iter().cloned().fold(0.0, f64::max),
-            Shape::Cylinder { radius, half_length } | Shape::Ring { outer_radius: radius, half_length, .. } => {
-                radius.hypot(*half_length)
+            Shape::Cylinder {
+                radius,
+                half_length,
             }
+            | Shape::Ring {
+                outer_radius: radius,
+                half_length,
+                ..
+            } => radius.hypot(*half_length),
             Shape::Cuboid { half_extents: h } => Vector3::from(*h).norm(),
-            Shape::Prism { vertices, half_length } => vertices
+            Shape::Prism {
+                vertices,
+                half_length,
+            } => vertices
                 .iter()
                 .map(|v| v[0].hypot(v[1]).hypot(*half_length))
                 .fold(0.0, f64::max),
@@ -282,14 +340,20 @@ mod tests {
 
     #[test]
     fn ring_line_through_the_bore_enters_nothing_and_the_wall_enters_the_face() {
-        let r = Shape::Ring { outer_radius: 0.007, inner_radius: 0.005, half_length: 0.01 };
+        let r = Shape::Ring {
+            outer_radius: 0.007,
+            inner_radius: 0.005,
+            half_length: 0.01,
+        };
         let d = Vector3::new(0.0, 0.0, 1.0);
         assert!(r.first_entry(&Vector3::new(0.0, 0.0, -1.0), &d).is_none());
         let t = r.first_entry(&Vector3::new(0.006, 0.0, -1.0), &d).unwrap();
         assert!((-1.0 + t + 0.01).abs() < 1e-12);
         // A tilted line through the bore meets the inner wall.
         let tilted = Vector3::new(1.0, 0.0, 1.0);
-        let t = r.first_entry(&Vector3::new(-0.001 - 0.02, 0.0, -0.01 - 0.02), &tilted).unwrap();
+        let t = r
+            .first_entry(&Vector3::new(-0.001 - 0.02, 0.0, -0.01 - 0.02), &tilted)
+            .unwrap();
         let x = -0.021 + t;
         assert!((x - 0.005).abs() < 1e-9, "entered the bore wall at x = {x}");
     }
@@ -297,8 +361,13 @@ mod tests {
     #[test]
     fn prism_and_cuboid_agree_on_a_square() {
         let h = 0.004;
-        let sq = Shape::Prism { vertices: vec![[-h, -h], [h, -h], [h, h], [-h, h]], half_length: 0.01 };
-        let bx = Shape::Cuboid { half_extents: [h, h, 0.01] };
+        let sq = Shape::Prism {
+            vertices: vec![[-h, -h], [h, -h], [h, h], [-h, h]],
+            half_length: 0.01,
+        };
+        let bx = Shape::Cuboid {
+            half_extents: [h, h, 0.01],
+        };
         let d = Vector3::new(0.3, -0.2, 1.0);
         for &(x, y) in &[(0.0, 0.0), (0.003, -0.0039), (0.0045, 0.0), (-0.01, 0.002)] {
             let o = Vector3::new(x, y, -0.05);
@@ -315,9 +384,16 @@ mod tests {
     fn support_points_are_on_the_surface_and_extreme() {
         let shapes = [
             Shape::Sphere { radius: 0.004 },
-            Shape::Ellipsoid { semi_axes: [0.01, 0.006, 0.005] },
-            Shape::Cylinder { radius: 0.004, half_length: 0.015 },
-            Shape::Cuboid { half_extents: [0.01, 0.003, 0.002] },
+            Shape::Ellipsoid {
+                semi_axes: [0.01, 0.006, 0.005],
+            },
+            Shape::Cylinder {
+                radius: 0.004,
+                half_length: 0.015,
+            },
+            Shape::Cuboid {
+                half_extents: [0.01, 0.003, 0.002],
+            },
         ];
         let dir = Vector3::new(0.2, -0.5, -1.0).normalize();
         let side = dir.cross(&Vector3::x()).normalize();
@@ -329,15 +405,29 @@ mod tests {
             assert!((t - 10.0).abs() < 1e-9, "{s:?}: entry {t}");
             // Nothing of the solid lies beyond the support plane.
             let beyond = p.coords + dir * 1e-6 - side * 10.0;
-            assert!(s.first_entry(&beyond, &side).is_none(), "{s:?} reaches past its support");
+            assert!(
+                s.first_entry(&beyond, &side).is_none(),
+                "{s:?} reaches past its support"
+            );
         }
     }
 
     #[test]
     fn check_rejects_bad_dimensions() {
         assert!(Shape::Sphere { radius: -1.0 }.check().is_err());
-        assert!(Shape::Ring { outer_radius: 0.003, inner_radius: 0.004, half_length: 0.01 }.check().is_err());
-        let cw = Shape::Prism { vertices: vec![[0.0, 0.0], [0.0, 1.0], [1.0, 0.0]], half_length: 1.0 };
+        assert!(
+            Shape::Ring {
+                outer_radius: 0.003,
+                inner_radius: 0.004,
+                half_length: 0.01
+            }
+            .check()
+            .is_err()
+        );
+        let cw = Shape::Prism {
+            vertices: vec![[0.0, 0.0], [0.0, 1.0], [1.0, 0.0]],
+            half_length: 1.0,
+        };
         assert!(cw.check().is_err());
     }
 }

@@ -8,7 +8,10 @@ use crate::error::ParamError;
 
 /// Reads a TOML parameter file into `T`; unknown or mistyped fields name the file and field.
 pub fn load_toml<T: DeserializeOwned>(path: &Path) -> Result<T, ParamError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ParamError::Io { path: path.to_path_buf(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|source| ParamError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
     parse_toml(&text, path)
 }
 
@@ -22,13 +25,18 @@ pub fn parse_toml<T: DeserializeOwned>(text: &str, origin: &Path) -> Result<T, P
 
 /// Collapses a multi-line parser message (TOML errors quote the source) into one line.
 pub(crate) fn one_line(msg: &str) -> String {
-    let mut parts = msg.lines().map(str::trim).filter(|l| !l.is_empty() && !l.starts_with('|') && !l.chars().all(|c| c == '^' || c == ' '));
+    let mut parts = msg.lines().map(str::trim).filter(|l| {
+        !l.is_empty() && !l.starts_with('|') && !l.chars().all(|c| c == '^' || c == ' ')
+    });
     let mut out = String::new();
     for p in parts.by_ref() {
         if !out.is_empty() {
             out.push_str(": ");
         }
-        out.push_str(p.trim_start_matches(|c: char| c.is_ascii_digit() || c == '|').trim());
+        out.push_str(
+            p.trim_start_matches(|c: char| c.is_ascii_digit() || c == '|')
+                .trim(),
+        );
     }
     out
 }
@@ -43,12 +51,20 @@ pub struct Checker {
 impl Checker {
     /// Checks for the parameters that came from `path`.
     pub fn new(path: &Path) -> Self {
-        Self { path: path.to_path_buf(), error: None }
+        Self {
+            path: path.to_path_buf(),
+            error: None,
+        }
     }
 
     fn fail(&mut self, field: &str, expected: String, got: String) {
         if self.error.is_none() {
-            self.error = Some(ParamError::OutOfRange { path: self.path.clone(), field: field.into(), expected, got });
+            self.error = Some(ParamError::OutOfRange {
+                path: self.path.clone(),
+                field: field.into(),
+                expected,
+                got,
+            });
         }
     }
 
@@ -63,7 +79,11 @@ impl Checker {
     /// `lo <= v <= hi`.
     pub fn within(&mut self, field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> &mut Self {
         if !(v.is_finite() && v >= lo && v <= hi) {
-            self.fail(field, format!("a value in [{lo}, {hi}] {unit}"), v.to_string());
+            self.fail(
+                field,
+                format!("a value in [{lo}, {hi}] {unit}"),
+                v.to_string(),
+            );
         }
         self
     }

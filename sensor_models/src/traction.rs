@@ -20,7 +20,11 @@ pub fn traction(contact: &Contact, p: &[f64], friction: f64) -> (Vec<f64>, Vec<f
     let (cx, cy) = if contact.normal_force <= 0.0 {
         (0.0, 0.0)
     } else if contact.sliding && (s > 0.0 || f_t > 0.0) {
-        let (ux, uy) = if s > 0.0 { (sx / s, sy / s) } else { (fx / f_t, fy / f_t) };
+        let (ux, uy) = if s > 0.0 {
+            (sx / s, sy / s)
+        } else {
+            (fx / f_t, fy / f_t)
+        };
         (friction * ux, friction * uy)
     } else if f_t > 0.0 {
         let scale = f_t.min(limit) / f_t / contact.normal_force;
@@ -28,5 +32,8 @@ pub fn traction(contact: &Contact, p: &[f64], friction: f64) -> (Vec<f64>, Vec<f
     } else {
         (0.0, 0.0)
     };
-    (p.iter().map(|v| v * cx).collect(), p.iter().map(|v| v * cy).collect())
+    (
+        p.iter().map(|v| v * cx).collect(),
+        p.iter().map(|v| v * cy).collect(),
+    )
 }

@@ -25,12 +25,17 @@ pub(crate) fn rot_to_rapier(q: &UnitQuaternion<f64>) -> Rotation {
 
 /// A rapier quaternion as an f64 rotation.
 pub(crate) fn rot_from_rapier(q: Rotation) -> UnitQuaternion<f64> {
-    UnitQuaternion::from_quaternion(Quaternion::new(q.w as f64, q.x as f64, q.y as f64, q.z as f64))
+    UnitQuaternion::from_quaternion(Quaternion::new(
+        q.w as f64, q.x as f64, q.y as f64, q.z as f64,
+    ))
 }
 
 /// An f64 pose as a rapier pose.
 pub(crate) fn pose_to_rapier(p: &Isometry3<f64>) -> Pose {
-    Pose::from_parts(vec_to_rapier(&p.translation.vector), rot_to_rapier(&p.rotation))
+    Pose::from_parts(
+        vec_to_rapier(&p.translation.vector),
+        rot_to_rapier(&p.rotation),
+    )
 }
 
 /// A rapier pose as an f64 pose.
@@ -52,10 +57,7 @@ mod tests {
 
     #[test]
     fn poses_round_trip_through_rapier() {
-        let p = Isometry3::from_parts(
-            Translation3::new(0.01, -0.02, 0.3),
-            rpy([0.3, -1.1, 2.0]),
-        );
+        let p = Isometry3::from_parts(Translation3::new(0.01, -0.02, 0.3), rpy([0.3, -1.1, 2.0]));
         let back = pose_from_rapier(&pose_to_rapier(&p));
         assert!((back.translation.vector - p.translation.vector).norm() < 1e-7);
         assert!(back.rotation.angle_to(&p.rotation) < 1e-6);

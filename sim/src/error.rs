@@ -58,16 +58,30 @@ pub enum SimError {
 }
 
 impl SimError {
-    pub(crate) fn invalid(path: &Path, field: impl Into<String>, expected: impl Into<String>) -> Self {
-        SimError::Invalid { path: path.to_path_buf(), field: field.into(), expected: expected.into() }
+    pub(crate) fn invalid(
+        path: &Path,
+        field: impl Into<String>,
+        expected: impl Into<String>,
+    ) -> Self {
+        SimError::Invalid {
+            path: path.to_path_buf(),
+            field: field.into(),
+            expected: expected.into(),
+        }
     }
 
     pub(crate) fn config(field: impl Into<String>, expected: impl Into<String>) -> Self {
-        SimError::Config { field: field.into(), expected: expected.into() }
+        SimError::Config {
+            field: field.into(),
+            expected: expected.into(),
+        }
     }
 
     pub(crate) fn io(path: &Path, err: &std::io::Error) -> Self {
-        SimError::Io { path: path.to_path_buf(), reason: err.to_string() }
+        SimError::Io {
+            path: path.to_path_buf(),
+            reason: err.to_string(),
+        }
     }
 }
 

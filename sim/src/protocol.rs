@@ -1,0 +1,599 @@
+//! The paper's scripted grasp: [`ProtocolConfig`], the per-episode [`Randomization`], and
+//! [`simulate_trajectory`], which runs one grasp and samples both fingers' contacts.
+//!
+//! Timeline (frames at `frame_rate`, the phases back to back, quasi-static throughout):
+//! - approach: position control closes the fingers from `approach_gap` outside the object to
+//!   just touching it (a cosine ramp, at rest at both ends);
+//! - contact: the fingers are commanded fully closed with a force limit that ramps from 0 to
+//!   the target grasp force, so the squeeze follows the commanded force;
+//! - stable: the force is held, and the arm lifts the hand by the drawn lift over the first
+//!   60 % of the phase (the fixture spring resists: shear on both pads, toward the fingertips);
+//! - release: the force limit ramps back to 0 (the held shear makes the object slide back);
+//! - withdraw: position control opens the fingers back to the start in the first half.
+//!
+//! Seeds: episode `e` of config seed `s` draws from `ChaCha8Rng::seed_from_u64(splitmix64(s ^
+//! splitmix64(e)))`, in the order offset x, offset y, rotation, grasp force, lift: the same
+//! `(s, e)` always gives the same trajectory, on any thread.
+
+use std::f64::consts::PI;
+use std::path::Path;
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::error::SimError;
+use crate::gripper::{Gripper, Side};
+use crate::indentor::{Indentor, IndentorCatalogue};
+use crate::pad_contact::{ContactTracker, pad_force};
+use crate::scene::{PhysicsConfig, Scene};
+use crate::trajectory::{Frame, Phase, Randomization, Trajectory};
+
+/// How many frames each phase lasts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PhaseFrames {
+    /// Approach (default: 10).
+    pub approach: usize,
+    /// Contact: the squeeze builds (default: 10).
+    pub contact: usize,
+    /// Stable grasp, with the lift (default: 20).
+    pub stable: usize,
+    /// Release (default: 8).
+    pub release: usize,
+    /// Withdraw (default: 6).
+    pub withdraw: usize,
+}
+
+impl Default for PhaseFrames {
+    fn default() -> Self {
+        Self {
+            approach: 10,
+            contact: 10,
+            stable: 20,
+            release: 8,
+            withdraw: 6,
+        }
+    }
+}
+
+impl PhaseFrames {
+    /// Frames per trajectory (default: 54).
+    pub fn total(&self) -> usize {
+        self.approach + self.contact + self.stable + self.release + self.withdraw
+    }
+
+    /// The phase of frame `k`.
+    pub fn phase_of(&self, k: usize) -> Phase {
+        let b = self.bounds();
+        match k {
+            k if k < b[0] => Phase::Approach,
+            k if k < b[1] => Phase::Contact,
+            k if k < b[2] => Phase::Stable,
+            k if k < b[3] => Phase::Release,
+            _ => Phase::Withdraw,
+        }
+    }
+
+    /// First frame of contact, stable, release and withdraw.
+    fn bounds(&self) -> [usize; 4] {
+        let c = self.approach;
+        let s = c + self.contact;
+        let r = s + self.stable;
+        [c, s, r, r + self.release]
+    }
+}
+
+/// The grasp protocol and its randomization. Every field has a default (serde `default`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ProtocolConfig {
+    /// Frame rate at which both fingers' contacts are sampled (Hz) (default: 30).
+    pub frame_rate: f64,
+    /// Frames per phase (default: 10 + 10 + 20 + 8 + 6 = 54).
+    pub phases: PhaseFrames,
+    /// Gap between each pad and the object at the start (m) (default: 0.003).
+    pub approach_gap: f64,
+    /// Half-range of the contact point's offset from the pad centre along pad x and y (m)
+    /// (default: [0.006, 0.006], uniform).
+    pub offset_range: [f64; 2],
+    /// Half-range of the rotation about the grasp axis (rad) (default: 20 degrees, uniform).
+    pub rotation_range: f64,
+    /// Range of the target grasp force per finger (N) (default: [1, 8], uniform).
+    pub force_range: [f64; 2],
+    /// Range of the hand's lift during the stable grasp (m) (default: [0, 0.0015], uniform).
+    pub lift_range: [f64; 2],
+    /// The physics of the scene.
+    pub physics: PhysicsConfig,
+}
+
+impl Default for ProtocolConfig {
+    fn default() -> Self {
+        Self {
+            frame_rate: 30.0,
+            phases: PhaseFrames::default(),
+            approach_gap: 0.003,
+            offset_range: [0.006, 0.006],
+            rotation_range: 20f64.to_radians(),
+            force_range: [1.0, 8.0],
+            lift_range: [0.0, 0.0015],
+            physics: PhysicsConfig::default(),
+        }
+    }
+}
+
+impl ProtocolConfig {
+    /// Checks every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let err = |f: &str, e: String| Err(SimError::config(f, e));
+        if !(self.frame_rate > 0.0 && self.frame_rate <= 1000.0) {
+            return err(
+                "frame_rate",
+                format!("0 < Hz <= 1000, got {}", self.frame_rate),
+            );
+        }
+        let p = &self.phases;
+        for (name, n) in [
+            ("approach", p.approach),
+            ("contact", p.contact),
+            ("stable", p.stable),
+            ("release", p.release),
+            ("withdraw", p.withdraw),
+        ] {
+            if n < 2 {
+                return err(
+                    &format!("phases.{name}"),
+                    format!("at least 2 frames, got {n}"),
+                );
+            }
+        }
+        if !(self.approach_gap > 0.0 && self.approach_gap <= 0.02) {
+            return err(
+                "approach_gap",
+                format!("0 < m <= 0.02, got {}", self.approach_gap),
+            );
+        }
+        if !self.offset_range.iter().all(|v| (0.0..=0.02).contains(v)) {
+            return err(
+                "offset_range",
+                format!(
+                    "two half-ranges 0 <= m <= 0.02, got {:?}",
+                    self.offset_range
+                ),
+            );
+        }
+        if !(0.0..=PI).contains(&self.rotation_range) {
+            return err(
+                "rotation_range",
+                format!("a half-range 0 <= rad <= pi, got {}", self.rotation_range),
+            );
+        }
+        let [f0, f1] = self.force_range;
+        if !(f0 > 0.0 && f0 <= f1 && f1.is_finite()) {
+            return err(
+                "force_range",
+                format!("0 < min <= max (N), got {:?}", self.force_range),
+            );
+        }
+        let [l0, l1] = self.lift_range;
+        if !(l0 >= 0.0 && l0 <= l1 && l1 <= 0.01) {
+            return err(
+                "lift_range",
+                format!("0 <= min <= max <= 0.01 m, got {:?}", self.lift_range),
+            );
+        }
+        self.physics.validate()
+    }
+
+    /// Steps per frame and the step length (s): the largest step no longer than `physics.dt`
+    /// that divides the frame period.
+    pub fn step_timing(&self) -> (usize, f64) {
+        let period = 1.0 / self.frame_rate;
+        let n = (period / self.physics.dt - 1e-9).ceil().max(1.0) as usize;
+        (n, period / n as f64)
+    }
+
+    /// The randomization of episode `episode` under config seed `seed`.
+    pub fn draw(&self, seed: u64, episode: u64) -> Randomization {
+        let mut rng = ChaCha8Rng::seed_from_u64(episode_seed(seed, episode));
+        let mut uniform = |lo: f64, hi: f64| lo + (hi - lo) * rng.random::<f64>();
+        let [ox, oy] = self.offset_range;
+        let offset = [uniform(-ox, ox), uniform(-oy, oy)];
+        let rotation = uniform(-self.rotation_range, self.rotation_range);
+        let grasp_force = uniform(self.force_range[0], self.force_range[1]);
+        let lift = uniform(self.lift_range[0], self.lift_range[1]);
+        Randomization {
+            offset,
+            rotation,
+            grasp_force,
+            lift,
+        }
+    }
+}
+
+/// SplitMix64 (Steele, Lea, Flood 2014): a bijective 64-bit mixer.
+pub fn splitmix64(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The RNG seed of one episode: `splitmix64(seed ^ splitmix64(episode))`.
+pub fn episode_seed(seed: u64, episode: u64) -> u64 {
+    splitmix64(seed ^ splitmix64(episode))
+}
+
+/// The loaded assets: the gripper (its URDF parsed once) and the indentor catalogue. Plain
+/// data, `Sync`: trajectories can be simulated from many threads, each in its own world.
+#[derive(Debug, Clone)]
+pub struct Simulator {
+    gripper: Gripper,
+    catalogue: IndentorCatalogue,
+}
+
+impl Simulator {
+    /// Loads the gripper URDF and the indentor catalogue.
+    pub fn load(gripper_urdf: &Path, indentors_toml: &Path) -> Result<Self, SimError> {
+        Ok(Self::new(
+            Gripper::load(gripper_urdf)?,
+            IndentorCatalogue::load(indentors_toml)?,
+        ))
+    }
+
+    /// From already loaded assets.
+    pub fn new(gripper: Gripper, catalogue: IndentorCatalogue) -> Self {
+        Self { gripper, catalogue }
+    }
+
+    /// The gripper.
+    pub fn gripper(&self) -> &Gripper {
+        &self.gripper
+    }
+
+    /// The indentor catalogue.
+    pub fn catalogue(&self) -> &IndentorCatalogue {
+        &self.catalogue
+    }
+
+    /// Simulates episode `episode` of the named indentor (see [`simulate_trajectory`]).
+    pub fn simulate(
+        &self,
+        indentor: &str,
+        cfg: &ProtocolConfig,
+        seed: u64,
+        episode: u64,
+    ) -> Result<Trajectory, SimError> {
+        simulate_trajectory(
+            &self.gripper,
+            self.catalogue.get(indentor)?,
+            cfg,
+            seed,
+            episode,
+        )
+    }
+}
+
+/// The commanded state of the grasp at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Command {
+    /// Finger position target (m).
+    grip: f64,
+    /// Finger force limit (N).
+    force_limit: f64,
+    /// The commanded squeezing force (N) reported in the frames: 0 under position control.
+    grasp_force: f64,
+    /// Arm lift target (m).
+    lift: f64,
+}
+
+/// A cosine ramp from 0 (s <= 0) to 1 (s >= 1), with zero slope at both ends.
+fn ramp(s: f64) -> f64 {
+    let s = s.clamp(0.0, 1.0);
+    0.5 - 0.5 * (PI * s).cos()
+}
+
+/// The script: commands as functions of time.
+struct Script {
+    /// Start times (s) of contact, stable, release and withdraw.
+    t: [f64; 4],
+    /// End time (s): the last frame.
+    end: f64,
+    q_start: f64,
+    q_touch: f64,
+    q_closed: f64,
+    force: f64,
+    lift: f64,
+    effort: f64,
+}
+
+impl Script {
+    /// The command at time `t`; `q_hold` is where the fingers stood when the withdraw began.
+    fn at(&self, t: f64, q_hold: Option<f64>) -> Command {
+        let [tc, ts, tr, tw] = self.t;
+        let lift = self.lift * ramp((t - ts) / (0.6 * (tr - ts)));
+        if t < tc {
+            let grip = self.q_start + (self.q_touch - self.q_start) * ramp(t / tc);
+            Command {
+                grip,
+                force_limit: self.effort,
+                grasp_force: 0.0,
+                lift: 0.0,
+            }
+        } else if t < ts {
+            let f = self.force * ramp((t - tc) / (ts - tc));
+            Command {
+                grip: self.q_closed,
+                force_limit: f,
+                grasp_force: f,
+                lift: 0.0,
+            }
+        } else if t < tr {
+            Command {
+                grip: self.q_closed,
+                force_limit: self.force,
+                grasp_force: self.force,
+                lift,
+            }
+        } else if t < tw {
+            let f = self.force * (1.0 - ramp((t - tr) / (tw - tr)));
+            Command {
+                grip: self.q_closed,
+                force_limit: f,
+                grasp_force: f,
+                lift,
+            }
+        } else {
+            let from = q_hold.unwrap_or(self.q_touch);
+            let grip = from + (self.q_start - from) * ramp((t - tw) / (0.5 * (self.end - tw)));
+            Command {
+                grip,
+                force_limit: self.effort,
+                grasp_force: 0.0,
+                lift,
+            }
+        }
+    }
+}
+
+/// Simulates one scripted grasp of `indentor` by `gripper`: episode `episode` of config seed
+/// `seed`. Deterministic: the same arguments give the same trajectory.
+pub fn simulate_trajectory(
+    gripper: &Gripper,
+    indentor: &Indentor,
+    cfg: &ProtocolConfig,
+    seed: u64,
+    episode: u64,
+) -> Result<Trajectory, SimError> {
+    cfg.validate()?;
+    let rand = cfg.draw(seed, episode);
+    if rand.grasp_force > gripper.max_grasp_force() {
+        return Err(SimError::config(
+            "force_range",
+            format!(
+                "forces within the gripper's effort limit of {} N (from its URDF), drew {:.2} N",
+                gripper.max_grasp_force(),
+                rand.grasp_force
+            ),
+        ));
+    }
+
+    // Place the indentor in the grasp frame: rotated about the grasp axis, offset in the plane.
+    let rotation =
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), rand.rotation) * indentor.orientation();
+    let placement = Isometry3::from_parts(
+        Translation3::new(rand.offset[0], rand.offset[1], 0.0),
+        rotation,
+    );
+    let half_width = indentor.reach(&rotation, &Vector3::z());
+    let (lo, hi) = gripper.grip_range();
+    let q_touch = gripper.grip_for_opening(2.0 * half_width).ok_or_else(|| {
+        SimError::Scene(format!(
+            "indentor \"{}\" is {:.1} mm across the grasp axis, outside the gripper's opening range {:.1}-{:.1} mm",
+            indentor.name,
+            2e3 * half_width,
+            1e3 * gripper.opening(lo),
+            1e3 * gripper.opening(hi)
+        ))
+    })?;
+    let q_start = gripper
+        .grip_for_opening(2.0 * (half_width + cfg.approach_gap))
+        .unwrap_or(hi);
+
+    let (steps_per_frame, dt) = cfg.step_timing();
+    let mut scene = Scene::new(gripper, indentor, &placement, q_start, &cfg.physics, dt)?;
+    let phases = cfg.phases;
+    let n_frames = phases.total();
+    let period = 1.0 / cfg.frame_rate;
+    let script = Script {
+        t: phases.bounds().map(|b| b as f64 * period),
+        end: (n_frames - 1) as f64 * period,
+        q_start,
+        q_touch,
+        q_closed: lo,
+        force: rand.grasp_force,
+        lift: rand.lift,
+        effort: gripper.max_grasp_force(),
+    };
+
+    let mut trackers = [ContactTracker::default(), ContactTracker::default()];
+    let mut frames = Vec::with_capacity(n_frames);
+    let mut q_hold = None;
+    let withdraw_step = phases.bounds()[3] * steps_per_frame;
+    let mut step = 0usize;
+    for k in 0..n_frames {
+        // Advance to frame k's instant (frame 0 is the start state). Each step is commanded
+        // for the instant it ends at.
+        let target_step = k * steps_per_frame;
+        while step < target_step {
+            let t_next = (step + 1) as f64 * dt;
+            if step + 1 >= withdraw_step && q_hold.is_none() {
+                // Withdraw opens from wherever the release left the fingers.
+                q_hold = Some(scene.gripper.grip_position(&scene.world));
+            }
+            let c = script.at(t_next, q_hold);
+            scene
+                .gripper
+                .command_grip(&mut scene.world, c.grip, c.force_limit, &scene.servo);
+            scene
+                .gripper
+                .command_lift(&mut scene.world, c.lift, &scene.servo);
+            scene.step();
+            step += 1;
+        }
+        frames.push(sample(
+            &scene,
+            indentor,
+            &mut trackers,
+            &script,
+            k,
+            period,
+            phases.phase_of(k),
+            q_hold,
+        ));
+    }
+    Ok(Trajectory {
+        episode,
+        seed,
+        indentor: indentor.name.clone(),
+        randomization: rand,
+        frames,
+    })
+}
+
+#[allow(clippy::too_many_arguments)]
+fn sample(
+    scene: &Scene,
+    indentor: &Indentor,
+    trackers: &mut [ContactTracker; 2],
+    script: &Script,
+    k: usize,
+    period: f64,
+    phase: Phase,
+    q_hold: Option<f64>,
+) -> Frame {
+    let time = k as f64 * period;
+    let indentor_pose = scene.indentor_pose();
+    let dt = scene.dt();
+    let pad_poses = Side::BOTH.map(|s| scene.gripper.pad_pose(&scene.world, s));
+    let contacts = Side::BOTH.map(|s| {
+        let i = s.index();
+        let f = pad_force(
+            &scene.world,
+            &scene.gripper.pad_colliders[i],
+            scene.indentor_collider,
+            dt,
+        );
+        let skin = scene.gripper.skin_pose(&scene.world, s);
+        trackers[i].read(&indentor.shape, &pad_poses[i], &skin, &indentor_pose, &f)
+    });
+    let zl = pad_poses[0].rotation * Vector3::z();
+    let opening = (pad_poses[1].translation.vector - pad_poses[0].translation.vector).dot(&zl);
+    Frame {
+        index: k,
+        time,
+        phase,
+        opening,
+        grasp_force: script.at(time, q_hold).grasp_force,
+        lift: scene.gripper.lift(&scene.world),
+        indentor_pose,
+        pad_poses,
+        contacts,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_config_is_valid_and_has_54_frames_at_30_hz() {
+        let cfg = ProtocolConfig::default();
+        cfg.validate().unwrap();
+        assert_eq!(cfg.phases.total(), 54);
+        let (n, dt) = cfg.step_timing();
+        assert_eq!(n, 20);
+        assert!((dt * n as f64 - 1.0 / 30.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn draws_depend_on_episode_and_repeat_for_the_same_seed_and_episode() {
+        let cfg = ProtocolConfig::default();
+        let a = cfg.draw(7, 3);
+        assert_eq!(a, cfg.draw(7, 3));
+        assert_ne!(a, cfg.draw(7, 4));
+        assert_ne!(a, cfg.draw(8, 3));
+        // Within range.
+        for e in 0..200 {
+            let r = cfg.draw(1, e);
+            assert!(r.offset[0].abs() <= 0.006 && r.offset[1].abs() <= 0.006);
+            assert!(r.rotation.abs() <= cfg.rotation_range);
+            assert!((1.0..=8.0).contains(&r.grasp_force));
+            assert!((0.0..=0.0015).contains(&r.lift));
+        }
+    }
+
+    #[test]
+    fn bad_configs_name_their_field() {
+        let c = ProtocolConfig {
+            force_range: [5.0, 2.0],
+            ..Default::default()
+        };
+        assert!(
+            c.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("force_range")
+        );
+        let mut c = ProtocolConfig::default();
+        c.physics.dt = -1.0;
+        assert!(c.validate().unwrap_err().to_string().contains("physics.dt"));
+        let mut c = ProtocolConfig::default();
+        c.phases.stable = 0;
+        assert!(
+            c.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("phases.stable")
+        );
+        let bad: Result<ProtocolConfig, _> = toml::from_str("frame_rat = 30.0");
+        assert!(bad.unwrap_err().to_string().contains("frame_rat"));
+    }
+
+    #[test]
+    fn the_script_is_continuous_across_phases() {
+        let s = Script {
+            t: [0.3, 0.6, 1.2, 1.5],
+            end: 1.7,
+            q_start: 0.01,
+            q_touch: 0.007,
+            q_closed: 0.0,
+            force: 5.0,
+            lift: 0.001,
+            effort: 70.0,
+        };
+        let eps = 1e-9;
+        for &t in &s.t {
+            let (a, b) = (s.at(t - eps, Some(0.006)), s.at(t + eps, Some(0.006)));
+            assert!(
+                (a.grasp_force - b.grasp_force).abs() < 1e-6,
+                "force jumps at {t}"
+            );
+            assert!((a.lift - b.lift).abs() < 1e-6, "lift jumps at {t}");
+        }
+        assert!(
+            (s.at(0.3 - eps, None).grip - 0.007).abs() < 1e-6,
+            "approach ends touching"
+        );
+        assert_eq!(
+            s.at(1.0, None).lift,
+            0.001,
+            "lift reached within the stable phase"
+        );
+        assert!(
+            (s.at(1.7, Some(0.006)).grip - 0.01).abs() < 1e-12,
+            "withdraw ends open"
+        );
+    }
+}
