@@ -15,4 +15,6 @@ pub mod experiment;
 pub mod figures;
 pub mod grasp;
 pub mod probe;
+#[cfg(feature = "rerun")]
+pub mod recording;
 pub mod sensors;

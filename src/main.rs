@@ -92,6 +92,10 @@ struct ProbeArgs {
     /// Also write the observation as a PNG image to this file.
     #[arg(long)]
     save: Option<PathBuf>,
+    /// Also write the observation to this rerun recording (.rrd); needs no viewer.
+    #[cfg(feature = "rerun")]
+    #[arg(long)]
+    rrd: Option<PathBuf>,
     /// Assets folder (gripper, indentors.toml, sensors/*.toml) [default: ./assets, else the
     /// source tree's].
     #[arg(long)]
@@ -157,7 +161,9 @@ fn run_probe(args: ProbeArgs) -> Result<()> {
     let contact = Contact::pressed(indentor.shape.clone(), orientation, offset, 0.0);
     let model = tactx::sensors::load_one(&assets.sensors(), args.sensor)?;
     let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
-    let (_, obs, report) = probe(model.as_ref(), &indentor.name, contact, load, &mut rng);
+    let (applied, obs, report) = probe(model.as_ref(), &indentor.name, contact, load, &mut rng);
+    #[cfg(not(feature = "rerun"))]
+    drop(applied);
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
@@ -177,6 +183,17 @@ fn run_probe(args: ProbeArgs) -> Result<()> {
             Observation::FlexiTac(o) => figures::flexitac(o),
         };
         figures::save_png(&img, path).context("--save")?;
+        if !args.json {
+            println!("saved {}", path.display());
+        }
+    }
+    #[cfg(feature = "rerun")]
+    if let Some(path) = &args.rrd {
+        let daimon = sensor_models::DaimonParams::load(&assets.sensors().join("daimon.toml"))?;
+        let (rec, tmp) = tactx::recording::create("tactx_probe", path)?;
+        let base = format!("probe/{}/{}", args.sensor, indentor.name);
+        tactx::recording::log_observation(&rec, &base, &applied, &obs, &daimon)?;
+        tactx::recording::finish(rec, &tmp, path)?;
         if !args.json {
             println!("saved {}", path.display());
         }

@@ -355,3 +355,39 @@ fn help_states_defaults() {
     let out = tactx(&["grasp", "--help"]);
     assert!(String::from_utf8_lossy(&out.stdout).contains("default: experiments/ci.toml"));
 }
+
+#[cfg(feature = "rerun")]
+#[test]
+fn probe_writes_a_rerun_recording_without_a_viewer() {
+    let dir = tempfile::tempdir().unwrap();
+    for sensor in ["daimon", "eflesh", "flexitac"] {
+        let rrd = dir.path().join(format!("{sensor}.rrd"));
+        let out = probe(
+            &repo_assets(),
+            &[
+                "--sensor",
+                sensor,
+                "--indentor",
+                "circle",
+                "--force",
+                "2",
+                "--rrd",
+                rrd.to_str().unwrap(),
+            ],
+        );
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let bytes = std::fs::read(&rrd).unwrap();
+        // An .rrd stream starts with rerun's magic; the Daimon images make it large.
+        assert_eq!(&bytes[..3], b"RRF", "{sensor}: not an rrd stream");
+        assert!(
+            bytes.len() > if sensor == "daimon" { 200_000 } else { 200 },
+            "{sensor}: {} bytes",
+            bytes.len()
+        );
+        assert!(!dir.path().join(format!("{sensor}.rrd.partial")).exists());
+    }
+}
