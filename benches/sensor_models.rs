@@ -8,7 +8,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use sensor_models::{
     Contact, Daimon, DaimonParams, EFlesh, EFleshParams, FlexiTac, FlexiTacParams, SensorModel,
-    Shape,
+    SensorParams, Shape,
 };
 
 fn contacts() -> Vec<(&'static str, Contact)> {

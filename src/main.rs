@@ -8,7 +8,7 @@ use clap::{Args, Parser, Subcommand};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use sensor_models::{Contact, EFleshParams, Observation, SensorKind};
+use sensor_models::{Contact, EFleshParams, Observation, SensorKind, SensorParams};
 use tactx::assets::{AssetPaths, default_dir};
 use tactx::figures;
 use tactx::probe::{Load, probe};

@@ -5,6 +5,7 @@ use std::path::Path;
 use anyhow::Result;
 use sensor_models::{
     Daimon, DaimonParams, EFlesh, EFleshParams, FlexiTac, FlexiTacParams, SensorKind, SensorModel,
+    SensorParams,
 };
 
 /// One model per sensor, ready to observe contacts.

@@ -5,7 +5,7 @@ use nalgebra::UnitQuaternion;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use sensor_models::{
-    Contact, Daimon, DaimonParams, FlexiTac, FlexiTacParams, Observation, SensorModel,
+    Contact, Daimon, DaimonParams, FlexiTac, FlexiTacParams, Observation, SensorModel, SensorParams,
 };
 use sim::{ContactClass, IndentorCatalogue};
 

@@ -23,7 +23,7 @@ use crate::contact::{Contact, Grid};
 use crate::elastic::{HalfSpace, HalfSpaceSolution};
 use crate::error::ParamError;
 use crate::observation::{DAIMON_SIZE, DaimonObservation, Observation, SensorKind};
-use crate::params::{Checker, builtin, load_toml, parse_toml};
+use crate::params::{Checker, SensorParams};
 use crate::traction::traction;
 
 /// Every Daimon model parameter (`assets/sensors/daimon.toml` documents each).
@@ -61,26 +61,11 @@ pub struct DaimonParams {
     pub composite_shear_full_scale_mm: f64,
 }
 
-impl DaimonParams {
-    /// The parameters shipped in `assets/sensors/daimon.toml`.
-    pub fn builtin() -> Self {
-        let origin = builtin("daimon.toml");
-        let p: Self = parse_toml(include_str!("../../assets/sensors/daimon.toml"), &origin)
-            .expect("the shipped daimon.toml parses");
-        p.validate(&origin)
-            .expect("the shipped daimon.toml is in range");
-        p
-    }
+impl SensorParams for DaimonParams {
+    const FILE: &'static str = "daimon.toml";
+    const SHIPPED: &'static str = include_str!("../../assets/sensors/daimon.toml");
 
-    /// Loads and validates a parameter file.
-    pub fn load(path: &Path) -> Result<Self, ParamError> {
-        let p: Self = load_toml(path)?;
-        p.validate(path)?;
-        Ok(p)
-    }
-
-    /// Checks every field against its physical range.
-    pub fn validate(&self, origin: &Path) -> Result<(), ParamError> {
+    fn validate(&self, origin: &Path) -> Result<(), ParamError> {
         Checker::new(origin)
             .positive("width", self.width, 0.2, "m")
             .within("youngs_modulus", self.youngs_modulus, 1e3, 1e9, "Pa")

@@ -22,10 +22,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::SensorModel;
 use crate::contact::{Contact, Grid};
-use crate::elastic::WinklerLayer;
+use crate::elastic::{WinklerLayer, WinklerPad};
 use crate::error::ParamError;
 use crate::observation::{EFLESH_CHANNELS, EFleshObservation, Observation, SensorKind};
-use crate::params::{Checker, builtin, load_toml, parse_toml};
+use crate::params::{Checker, SensorParams};
 use crate::traction::traction;
 
 /// Number of magnetometers (and magnets).
@@ -72,26 +72,11 @@ pub struct EFleshParams {
     pub noise_ut: [f64; 3],
 }
 
-impl EFleshParams {
-    /// The parameters shipped in `assets/sensors/eflesh.toml`.
-    pub fn builtin() -> Self {
-        let origin = builtin("eflesh.toml");
-        let p: Self = parse_toml(include_str!("../../assets/sensors/eflesh.toml"), &origin)
-            .expect("the shipped eflesh.toml parses");
-        p.validate(&origin)
-            .expect("the shipped eflesh.toml is in range");
-        p
-    }
+impl SensorParams for EFleshParams {
+    const FILE: &'static str = "eflesh.toml";
+    const SHIPPED: &'static str = include_str!("../../assets/sensors/eflesh.toml");
 
-    /// Loads and validates a parameter file.
-    pub fn load(path: &Path) -> Result<Self, ParamError> {
-        let p: Self = load_toml(path)?;
-        p.validate(path)?;
-        Ok(p)
-    }
-
-    /// Checks every field against its physical range.
-    pub fn validate(&self, origin: &Path) -> Result<(), ParamError> {
+    fn validate(&self, origin: &Path) -> Result<(), ParamError> {
         let mut c = Checker::new(origin);
         c.positive("width", self.width, 0.2, "m")
             .positive("flesh_thickness", self.flesh_thickness, 0.1, "m")
@@ -146,7 +131,7 @@ impl EFleshParams {
 #[derive(Debug)]
 pub struct EFlesh {
     params: EFleshParams,
-    grid: Grid,
+    pad: WinklerPad,
     /// Rest position of each magnet (pad frame, m).
     magnets: [Vector3<f64>; MAGNETOMETERS],
     /// Position of each chip (pad frame, m).
@@ -178,7 +163,12 @@ impl EFlesh {
     /// Builds the model.
     pub fn new(params: EFleshParams) -> Self {
         let t = params.flesh_thickness;
-        let grid = Grid::covering(params.width, params.width, params.cells, params.cells);
+        let pad = WinklerPad {
+            grid: Grid::covering(params.width, params.width, params.cells, params.cells),
+            layer: WinklerLayer {
+                modulus: params.flesh_modulus / params.flesh_thickness,
+            },
+        };
         let chips = std::array::from_fn(|i| {
             Vector3::new(params.magnetometers[i][0], params.magnetometers[i][1], -t)
         });
@@ -189,7 +179,7 @@ impl EFlesh {
         });
         let mut model = Self {
             params,
-            grid,
+            pad,
             magnets,
             chips,
             rest: [0.0; EFLESH_CHANNELS],
@@ -207,12 +197,6 @@ impl EFlesh {
     /// before zeroing.
     pub fn rest_field_ut(&self) -> [f64; EFLESH_CHANNELS] {
         self.rest.map(|b| b * 1e6)
-    }
-
-    fn layer(&self) -> WinklerLayer {
-        WinklerLayer {
-            modulus: self.params.flesh_modulus / self.params.flesh_thickness,
-        }
     }
 
     /// Field (T) at the chips with the magnets displaced by `disp`.
@@ -242,29 +226,26 @@ impl EFlesh {
             };
         }
         let p = &self.params;
-        let relief = contact.relief().sample(&self.grid);
-        let sol = self
-            .layer()
-            .solve(&relief, self.grid.cell_area(), contact.normal_force);
+        let sol = self.pad.solve(contact);
         let (qx, qy) = traction(contact, &sol.pressure, p.friction);
-        let k = self.layer().modulus;
+        let k = self.pad.layer.modulus;
         let t = p.flesh_thickness;
         let h = p.magnet_height;
         let depth = t - h;
-        let sigma = (p.load_spread * depth).max(0.5 * self.grid.dx);
+        let sigma = (p.load_spread * depth).max(0.5 * self.pad.grid.dx);
         let mut disp = zero;
         for (m, pos) in self.magnets.iter().enumerate() {
             // Gaussian-weighted average of surface compression and shear over the cells.
             let (mut w, mut ux, mut uy) = (0.0, 0.0, 0.0);
-            let norm = self.grid.cell_area() / (2.0 * std::f64::consts::PI * sigma * sigma);
-            for j in 0..self.grid.ny {
-                let dy = self.grid.y(j) - pos.y;
-                for i in 0..self.grid.nx {
-                    let c = j * self.grid.nx + i;
+            let norm = self.pad.grid.cell_area() / (2.0 * std::f64::consts::PI * sigma * sigma);
+            for j in 0..self.pad.grid.ny {
+                let dy = self.pad.grid.y(j) - pos.y;
+                for i in 0..self.pad.grid.nx {
+                    let c = j * self.pad.grid.nx + i;
                     if sol.pressure[c] <= 0.0 {
                         continue;
                     }
-                    let dx = self.grid.x(i) - pos.x;
+                    let dx = self.pad.grid.x(i) - pos.x;
                     let g = norm * (-(dx * dx + dy * dy) / (2.0 * sigma * sigma)).exp();
                     w += g * sol.pressure[c] / k;
                     ux += g * qx[c] / p.flesh_shear_modulus * t;
@@ -313,18 +294,11 @@ impl SensorModel for EFlesh {
     }
 
     fn indentation(&self, contact: &Contact) -> f64 {
-        if !contact.is_touching() {
-            return 0.0;
-        }
-        let relief = contact.relief().sample(&self.grid);
-        self.layer()
-            .solve(&relief, self.grid.cell_area(), contact.normal_force)
-            .approach
+        self.pad.indentation(contact)
     }
 
     fn force_at_indentation(&self, contact: &Contact, depth: f64) -> f64 {
-        let relief = contact.relief().sample(&self.grid);
-        self.layer().force_at(&relief, self.grid.cell_area(), depth)
+        self.pad.force_at(contact, depth)
     }
 }
 

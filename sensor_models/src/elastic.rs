@@ -20,7 +20,7 @@ use std::sync::Arc;
 use rustfft::num_complex::Complex64;
 use rustfft::{Fft, FftPlanner};
 
-use crate::contact::Grid;
+use crate::contact::{Contact, Grid};
 
 /// Pressure field and approach of a solved contact.
 #[derive(Debug, Clone)]
@@ -78,6 +78,41 @@ impl WinklerLayer {
             .map(|&h| self.modulus * (approach - h).max(0.0))
             .collect();
         ContactSolution { approach, pressure }
+    }
+}
+
+/// A Winkler bed sampled on a grid: the pad of a sensor whose skin is a bed of springs.
+#[derive(Debug, Clone, Copy)]
+pub struct WinklerPad {
+    /// The contact grid over the pad.
+    pub grid: Grid,
+    /// The bed.
+    pub layer: WinklerLayer,
+}
+
+impl WinklerPad {
+    /// The pressure and approach under `contact` (zero when it does not touch).
+    pub fn solve(&self, contact: &Contact) -> ContactSolution {
+        if !contact.is_touching() {
+            return ContactSolution {
+                approach: 0.0,
+                pressure: vec![0.0; self.grid.len()],
+            };
+        }
+        let relief = contact.relief().sample(&self.grid);
+        self.layer
+            .solve(&relief, self.grid.cell_area(), contact.normal_force)
+    }
+
+    /// The approach (m) under `contact`'s normal force.
+    pub fn indentation(&self, contact: &Contact) -> f64 {
+        self.solve(contact).approach
+    }
+
+    /// The normal force (N) that presses `contact`'s indentor in by `depth` (m).
+    pub fn force_at(&self, contact: &Contact, depth: f64) -> f64 {
+        let relief = contact.relief().sample(&self.grid);
+        self.layer.force_at(&relief, self.grid.cell_area(), depth)
     }
 }
 

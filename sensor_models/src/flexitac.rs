@@ -32,12 +32,12 @@ use serde::{Deserialize, Serialize};
 
 use crate::SensorModel;
 use crate::contact::{Contact, Grid};
-use crate::elastic::WinklerLayer;
+use crate::elastic::{WinklerLayer, WinklerPad};
 use crate::error::ParamError;
 use crate::observation::{
     FLEXITAC_COLS, FLEXITAC_ROWS, FlexiTacObservation, Observation, SensorKind,
 };
-use crate::params::{Checker, builtin, load_toml, parse_toml};
+use crate::params::{Checker, SensorParams};
 
 /// Every FlexiTac model parameter (`assets/sensors/flexitac.toml` documents each).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -86,26 +86,11 @@ pub struct FlexiTacParams {
     pub span: f64,
 }
 
-impl FlexiTacParams {
-    /// The parameters shipped in `assets/sensors/flexitac.toml`.
-    pub fn builtin() -> Self {
-        let origin = builtin("flexitac.toml");
-        let p: Self = parse_toml(include_str!("../../assets/sensors/flexitac.toml"), &origin)
-            .expect("the shipped flexitac.toml parses");
-        p.validate(&origin)
-            .expect("the shipped flexitac.toml is in range");
-        p
-    }
+impl SensorParams for FlexiTacParams {
+    const FILE: &'static str = "flexitac.toml";
+    const SHIPPED: &'static str = include_str!("../../assets/sensors/flexitac.toml");
 
-    /// Loads and validates a parameter file.
-    pub fn load(path: &Path) -> Result<Self, ParamError> {
-        let p: Self = load_toml(path)?;
-        p.validate(path)?;
-        Ok(p)
-    }
-
-    /// Checks every field against its physical range.
-    pub fn validate(&self, origin: &Path) -> Result<(), ParamError> {
+    fn validate(&self, origin: &Path) -> Result<(), ParamError> {
         Checker::new(origin)
             .require(
                 "rows",
@@ -182,7 +167,7 @@ impl FlexiTacParams {
 #[derive(Debug)]
 pub struct FlexiTac {
     params: FlexiTacParams,
-    grid: Grid,
+    pad: WinklerPad,
     /// Fixed gain of each taxel (unit's manufacturing spread), row-major.
     gain: Vec<f64>,
     /// Noise-free rest code of each taxel (ADC counts): the host's baseline before the shift.
@@ -204,19 +189,24 @@ impl FlexiTac {
     /// Builds the model.
     pub fn new(params: FlexiTacParams) -> Self {
         let (r, c, s) = (params.rows, params.cols, params.subcells);
-        let grid = Grid::covering(
-            c as f64 * params.pitch,
-            r as f64 * params.pitch,
-            c * s,
-            r * s,
-        );
+        let pad = WinklerPad {
+            grid: Grid::covering(
+                c as f64 * params.pitch,
+                r as f64 * params.pitch,
+                c * s,
+                r * s,
+            ),
+            layer: WinklerLayer {
+                modulus: params.foundation_modulus,
+            },
+        };
         let mut unit = ChaCha8Rng::seed_from_u64(params.unit_seed);
         let gain = (0..r * c)
             .map(|_| (params.gain_spread * unit.sample::<f64, _>(StandardNormal)).exp())
             .collect();
         let mut model = Self {
             params,
-            grid,
+            pad,
             gain,
             rest_code: Vec::new(),
         };
@@ -227,12 +217,6 @@ impl FlexiTac {
     /// The model's parameters.
     pub fn params(&self) -> &FlexiTacParams {
         &self.params
-    }
-
-    fn layer(&self) -> WinklerLayer {
-        WinklerLayer {
-            modulus: self.params.foundation_modulus,
-        }
     }
 
     fn max_code(&self) -> f64 {
@@ -310,14 +294,11 @@ impl FlexiTac {
         let mut taxel_force = vec![0.0; nr * nc];
         let mut approach = 0.0;
         if contact.is_touching() {
-            let relief = contact.relief().sample(&self.grid);
-            let sol = self
-                .layer()
-                .solve(&relief, self.grid.cell_area(), contact.normal_force);
+            let sol = self.pad.solve(contact);
             approach = sol.approach;
             for (k, pr) in sol.pressure.iter().enumerate() {
-                let (j, i) = (k / self.grid.nx, k % self.grid.nx);
-                taxel_force[(j / s) * nc + i / s] += pr * self.grid.cell_area();
+                let (j, i) = (k / self.pad.grid.nx, k % self.pad.grid.nx);
+                taxel_force[(j / s) * nc + i / s] += pr * self.pad.grid.cell_area();
             }
         }
         let code = if contact.is_touching() {
@@ -362,18 +343,11 @@ impl SensorModel for FlexiTac {
     }
 
     fn indentation(&self, contact: &Contact) -> f64 {
-        if !contact.is_touching() {
-            return 0.0;
-        }
-        let relief = contact.relief().sample(&self.grid);
-        self.layer()
-            .solve(&relief, self.grid.cell_area(), contact.normal_force)
-            .approach
+        self.pad.indentation(contact)
     }
 
     fn force_at_indentation(&self, contact: &Contact, depth: f64) -> f64 {
-        let relief = contact.relief().sample(&self.grid);
-        self.layer().force_at(&relief, self.grid.cell_area(), depth)
+        self.pad.force_at(contact, depth)
     }
 }
 

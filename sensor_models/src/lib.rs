@@ -32,6 +32,7 @@ pub use geometry::Shape;
 pub use observation::{
     DaimonObservation, EFleshObservation, FlexiTacObservation, Observation, SensorKind,
 };
+pub use params::SensorParams;
 
 use rand_chacha::ChaCha8Rng;
 

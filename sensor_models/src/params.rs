@@ -117,3 +117,31 @@ impl Checker {
 pub fn builtin(name: &str) -> PathBuf {
     PathBuf::from(format!("<built-in {name}>"))
 }
+
+/// A sensor's parameter file: its name, the shipped copy, and its physical range checks.
+pub trait SensorParams: DeserializeOwned + Sized {
+    /// File name under `assets/sensors/`.
+    const FILE: &'static str;
+    /// The text of the shipped file (compiled in).
+    const SHIPPED: &'static str;
+
+    /// Checks every field against its physical range; `origin` names the file in errors.
+    fn validate(&self, origin: &Path) -> Result<(), ParamError>;
+
+    /// The shipped parameters.
+    fn builtin() -> Self {
+        let origin = builtin(Self::FILE);
+        let p: Self = parse_toml(Self::SHIPPED, &origin)
+            .unwrap_or_else(|e| panic!("the shipped {} does not parse: {e}", Self::FILE));
+        p.validate(&origin)
+            .unwrap_or_else(|e| panic!("the shipped {} is out of range: {e}", Self::FILE));
+        p
+    }
+
+    /// Loads and validates a parameter file.
+    fn load(path: &Path) -> Result<Self, ParamError> {
+        let p: Self = load_toml(path)?;
+        p.validate(path)?;
+        Ok(p)
+    }
+}
