@@ -151,27 +151,41 @@ impl Fft2 {
         }
     }
 
-    fn run(&self, buf: &mut [Complex64], inverse: bool) {
-        let (row, col) = if inverse {
-            (&self.row_inv, &self.col_inv)
-        } else {
-            (&self.row_fwd, &self.col_fwd)
-        };
-        row.process(buf);
-        let mut column = vec![Complex64::default(); self.h];
-        for x in 0..self.w {
-            for y in 0..self.h {
-                column[y] = buf[y * self.w + x];
-            }
-            col.process(&mut column);
-            for y in 0..self.h {
-                buf[y * self.w + x] = column[y];
+    /// Forward transform of a row-major `h x w` buffer whose rows from `rows` on are zero.
+    /// The spectrum comes back column-major (index `x * h + y`), the layout every spectrum of
+    /// this type shares, so columns are contiguous for both passes.
+    fn forward(&self, mut buf: Vec<Complex64>, rows: usize) -> Vec<Complex64> {
+        let (w, h) = (self.w, self.h);
+        // Rows past `rows` are zero and transform to zero: skip them.
+        self.row_fwd.process(&mut buf[..rows * w]);
+        let mut cols = vec![Complex64::default(); w * h];
+        for y in 0..rows {
+            for x in 0..w {
+                cols[x * h + y] = buf[y * w + x];
             }
         }
-        if inverse {
-            let s = 1.0 / (self.w * self.h) as f64;
-            buf.iter_mut().for_each(|c| *c *= s);
+        self.col_fwd.process(&mut cols);
+        cols
+    }
+
+    /// Inverse transform of a column-major spectrum, keeping the real part of the first
+    /// `rows` rows and `cols` columns (row-major, `rows x cols`).
+    fn inverse_crop(&self, mut spec: Vec<Complex64>, rows: usize, cols: usize) -> Vec<f64> {
+        let (w, h) = (self.w, self.h);
+        self.col_inv.process(&mut spec);
+        let mut buf = vec![Complex64::default(); rows * w];
+        for x in 0..w {
+            for y in 0..rows {
+                buf[y * w + x] = spec[x * h + y];
+            }
         }
+        self.row_inv.process(&mut buf);
+        let s = 1.0 / (w * h) as f64;
+        let mut out = Vec::with_capacity(rows * cols);
+        for y in 0..rows {
+            out.extend(buf[y * w..y * w + cols].iter().map(|c| c.re * s));
+        }
+        out
     }
 }
 
@@ -301,14 +315,8 @@ impl HalfSpace {
                 spatial[5][k].re = c_couple * i_y;
             }
         }
-        for s in spatial.iter_mut() {
-            fft.run(s, false);
-        }
-        Self {
-            grid,
-            fft,
-            spectra: spatial,
-        }
+        let spectra = spatial.map(|s| fft.forward(s, h));
+        Self { grid, fft, spectra }
     }
 
     /// The grid this half-space is sampled on.
@@ -324,8 +332,7 @@ impl HalfSpace {
                 buf[j * w + i].re = field[j * nx + i];
             }
         }
-        self.fft.run(&mut buf, false);
-        buf
+        self.fft.forward(buf, self.grid.ny)
     }
 
     /// Inverse transform of `sum_k kernel_k * field_k` (spectra), cropped to the grid.
@@ -336,13 +343,7 @@ impl HalfSpace {
                 *a += k * s * sign;
             }
         }
-        self.fft.run(&mut acc, true);
-        let (w, nx) = (self.fft.w, self.grid.nx);
-        let mut out = Vec::with_capacity(self.grid.len());
-        for j in 0..self.grid.ny {
-            out.extend(acc[j * w..j * w + nx].iter().map(|c| c.re));
-        }
-        out
+        self.fft.inverse_crop(acc, self.grid.ny, self.grid.nx)
     }
 
     /// Normal displacement (m, into the solid) under the pressure field `p` (Pa).
