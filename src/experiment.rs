@@ -18,6 +18,9 @@ pub struct Experiment {
     pub protocol: ProtocolConfig,
     /// The grasp survey: how many trajectories per indentor and mounting configuration.
     pub grasp: GraspSurvey,
+    /// The paired dataset (`tactx generate`).
+    #[serde(default)]
+    pub dataset: Option<crate::dataset::generate::DatasetConfig>,
 }
 
 /// The extent of the grasp survey.
@@ -54,6 +57,22 @@ impl Experiment {
                 path.display(),
                 exp.grasp.episodes_per_indentor
             );
+        }
+        if let Some(d) = &exp.dataset {
+            if d.trajectories_per_config == 0 || d.trajectories_per_config > 1_000_000 {
+                bail!(
+                    "{}: field `dataset.trajectories_per_config`: expected 1 to 1000000, got {}",
+                    path.display(),
+                    d.trajectories_per_config
+                );
+            }
+            if !(0.0..1.0).contains(&d.val_fraction) {
+                bail!(
+                    "{}: field `dataset.val_fraction`: expected a fraction in [0, 1), got {}",
+                    path.display(),
+                    d.val_fraction
+                );
+            }
         }
         Ok(exp)
     }

@@ -7,59 +7,13 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use sensor_models::{Observation, SensorKind};
+use sensor_models::Observation;
 use sim::{Phase, Simulator, splitmix64};
 
+use crate::dataset::pairing::Mounting;
 use crate::experiment::Experiment;
 use crate::probe::{SignalSummary, summarize};
 use crate::sensors::SensorSet;
-
-/// Which sensor is on which finger.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub struct Mounting {
-    /// Sensor on the left finger.
-    pub left: SensorKind,
-    /// Sensor on the right finger.
-    pub right: SensorKind,
-}
-
-impl Mounting {
-    /// The paper's six configurations: D-E, E-F, F-D, each recorded with the sensors swapped.
-    pub const ALL: [Mounting; 6] = {
-        use SensorKind::*;
-        [
-            Mounting {
-                left: Daimon,
-                right: EFlesh,
-            },
-            Mounting {
-                left: EFlesh,
-                right: Daimon,
-            },
-            Mounting {
-                left: EFlesh,
-                right: FlexiTac,
-            },
-            Mounting {
-                left: FlexiTac,
-                right: EFlesh,
-            },
-            Mounting {
-                left: FlexiTac,
-                right: Daimon,
-            },
-            Mounting {
-                left: Daimon,
-                right: FlexiTac,
-            },
-        ]
-    };
-
-    /// Two letters, left then right (e.g. `DE`).
-    pub fn label(&self) -> String {
-        format!("{}{}", self.left.letter(), self.right.letter())
-    }
-}
 
 /// One grasp, summarized.
 #[derive(Debug, Clone, Serialize)]

@@ -11,6 +11,7 @@
 #![warn(missing_docs)]
 
 pub mod assets;
+pub mod dataset;
 pub mod experiment;
 pub mod figures;
 pub mod grasp;

@@ -39,6 +39,30 @@ enum Command {
     /// the preset's seed; trajectories run in parallel and give the same result whatever the
     /// thread count.
     Grasp(GraspArgs),
+    /// Generate the paired dataset of a preset: the six mounting configurations over the
+    /// catalogue, both fingers' observations, contact labels and the episode-level split,
+    /// as safetensors shards (one per trajectory) and a JSON manifest.
+    ///
+    /// Deterministic: the same preset gives byte-identical files whatever the thread count.
+    /// An interrupted run resumes: finished shards are kept and the manifest is written last.
+    Generate(GenerateArgs),
+}
+
+#[derive(Debug, Args)]
+struct GenerateArgs {
+    /// Experiment preset (TOML) with a [dataset] section.
+    #[arg(long, default_value = "experiments/ci.toml")]
+    config: PathBuf,
+    /// Output folder (created if missing).
+    #[arg(long)]
+    out: PathBuf,
+    /// Worker threads [default: all cores].
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Assets folder (gripper, indentors.toml, sensors/*.toml) [default: ./assets, else the
+    /// source tree's].
+    #[arg(long)]
+    assets: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
@@ -123,6 +147,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Probe(args) => run_probe(args),
         Command::Grasp(args) => run_grasp(args),
+        Command::Generate(args) => run_generate(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -233,5 +258,39 @@ fn run_grasp(args: GraspArgs) -> Result<()> {
         std::fs::rename(&tmp, path)
             .with_context(|| format!("{}: cannot move into place", path.display()))?;
     }
+    Ok(())
+}
+
+fn run_generate(args: GenerateArgs) -> Result<()> {
+    let assets = AssetPaths::new(args.assets.clone().unwrap_or_else(default_dir));
+    let exp = tactx::experiment::Experiment::load(&args.config)?;
+    if exp.dataset.is_none() {
+        bail!(
+            "{}: section [dataset] is missing (trajectories_per_config, val_fraction)",
+            args.config.display()
+        );
+    }
+    let text = std::fs::read_to_string(&args.config)
+        .with_context(|| format!("{}: cannot read", args.config.display()))?;
+    let sim = sim::Simulator::load(&assets.gripper(), &assets.indentors())?;
+    let sensors = tactx::sensors::SensorSet::load(&assets.sensors())?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()?;
+    let bar = indicatif::ProgressBar::new(0).with_style(indicatif::ProgressStyle::with_template(
+        "{spinner} trajectories {pos}/{len} [{elapsed_precise}] {wide_bar} eta {eta}",
+    )?);
+    let start = std::time::Instant::now();
+    let manifest = pool.install(|| {
+        tactx::dataset::generate::generate(&sim, &sensors, &exp, &text, &args.out, &bar)
+    })?;
+    bar.finish_and_clear();
+    print!("{}", tactx::dataset::generate::summary(&manifest));
+    println!(
+        "written to {} in {:.1} s ({} threads)",
+        args.out.display(),
+        start.elapsed().as_secs_f64(),
+        pool.current_num_threads()
+    );
     Ok(())
 }

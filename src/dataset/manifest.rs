@@ -1,0 +1,150 @@
+//! `manifest.json`: what a dataset holds, readable with Python's `json` alone.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use sensor_models::SensorKind;
+
+use super::DatasetError;
+use super::pairing::{Mounting, PairDataset, Rotation180};
+use super::shard::Shard;
+
+/// The format tag written into every manifest.
+pub const FORMAT: &str = "tactx-paired-dataset/1";
+
+/// Train or validation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Split {
+    /// Training split.
+    Train,
+    /// Validation split.
+    Val,
+}
+
+/// One trajectory of the dataset.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrajectoryEntry {
+    /// Trajectory (episode) id; with the seed it fixes every random draw.
+    pub id: u64,
+    /// Shard file, relative to the dataset folder.
+    pub shard: String,
+    /// Size of the shard (bytes): a shorter file is truncated.
+    pub bytes: u64,
+    /// Mounting configuration, left then right (e.g. `DE`).
+    pub mounting: String,
+    /// Pair dataset (`D_DE`, `D_EF`, `D_FD`).
+    pub pair: PairDataset,
+    /// Sensor on the left finger.
+    pub left: SensorKind,
+    /// Sensor on the right finger.
+    pub right: SensorKind,
+    /// Object id (index in the indentor catalogue).
+    pub object_id: usize,
+    /// Object name.
+    pub object: String,
+    /// Train or validation (episode-level).
+    pub split: Split,
+    /// Frame timestamps (s).
+    pub time: Vec<f64>,
+    /// Contact-gate label per frame (1 contact, 0 none).
+    pub contact: Vec<u8>,
+}
+
+/// The whole manifest.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Manifest {
+    /// [`FORMAT`].
+    pub format: String,
+    /// The experiment preset that produced the dataset, as TOML text.
+    pub config: String,
+    /// SHA-256 of `config`.
+    pub config_sha256: String,
+    /// Positions of the eFlesh magnetometers (m), for the load-time rotation.
+    pub eflesh_magnetometers: Vec<[f64; 2]>,
+    /// Units and encodings of every stored channel, in words.
+    pub channels: Vec<String>,
+    /// How the load-time rotation is applied, in words.
+    pub rotation: String,
+    /// The trajectories, in id order.
+    pub trajectories: Vec<TrajectoryEntry>,
+}
+
+/// A dataset folder opened for reading: the manifest checked, shards mapped on demand.
+#[derive(Debug)]
+pub struct Dataset {
+    dir: PathBuf,
+    /// The manifest.
+    pub manifest: Manifest,
+    rotation: Rotation180,
+}
+
+impl Dataset {
+    /// Opens `dir` and checks its manifest; errors name the file and the field.
+    pub fn open(dir: &Path) -> Result<Self, DatasetError> {
+        let path = dir.join("manifest.json");
+        let bad = |what: String| DatasetError::Manifest {
+            path: path.clone(),
+            what,
+        };
+        let text = std::fs::read_to_string(&path).map_err(|e| bad(format!("cannot read: {e}")))?;
+        let de = &mut serde_json::Deserializer::from_str(&text);
+        let manifest: Manifest = serde_path_to_error::deserialize(de)
+            .map_err(|e| bad(format!("field `{}`: {}", e.path(), e.inner())))?;
+        if manifest.format != FORMAT {
+            return Err(bad(format!(
+                "field `format`: expected \"{FORMAT}\", got \"{}\"",
+                manifest.format
+            )));
+        }
+        for (k, t) in manifest.trajectories.iter().enumerate() {
+            let m = Mounting {
+                left: t.left,
+                right: t.right,
+            };
+            if t.left == t.right || m.pair() != t.pair || m.label() != t.mounting {
+                return Err(bad(format!(
+                    "trajectories[{k}]: mounting {} / pair {:?} / sensors {} {} disagree",
+                    t.mounting, t.pair, t.left, t.right
+                )));
+            }
+            if t.time.len() != t.contact.len() || t.time.is_empty() {
+                return Err(bad(format!(
+                    "trajectories[{k}]: `time` and `contact` must have the same, non-zero length"
+                )));
+            }
+            if t.shard.contains("..") || Path::new(&t.shard).is_absolute() {
+                return Err(bad(format!(
+                    "trajectories[{k}]: field `shard` must be a path inside the dataset, got {}",
+                    t.shard
+                )));
+            }
+        }
+        let rotation = Rotation180::new(&manifest.eflesh_magnetometers)
+            .map_err(|e| bad(format!("field `eflesh_magnetometers`: {e}")))?;
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            manifest,
+            rotation,
+        })
+    }
+
+    /// Maps the shard of trajectory `k` (index into `manifest.trajectories`).
+    pub fn shard(&self, k: usize) -> Result<Shard, DatasetError> {
+        let t = &self.manifest.trajectories[k];
+        Shard::open(
+            &self.dir.join(&t.shard),
+            t.time.len(),
+            [t.left, t.right],
+            t.bytes,
+        )
+    }
+
+    /// The load-time rotation of the right finger's sensor.
+    pub fn rotation(&self) -> &Rotation180 {
+        &self.rotation
+    }
+}

@@ -1,0 +1,217 @@
+//! `tactx generate` end to end at tiny scale: deterministic whatever the thread count,
+//! resumable, readable (memory-mapped here, and from Python with safetensors + json), and
+//! every damaged file gets one clear line.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use tactx::dataset::manifest::Dataset;
+use tactx::dataset::pairing::contact_gate;
+
+const TINY: &str = "seed = 7\n[protocol]\nframe_rate = 30.0\n[grasp]\nepisodes_per_indentor = 1\n[dataset]\ntrajectories_per_config = 2\nval_fraction = 0.5\nindentors = [\"small_ball\", \"square\"]\n";
+
+fn generate(dir: &Path, out: &Path, threads: usize) -> Output {
+    let cfg = dir.join("tiny.toml");
+    std::fs::write(&cfg, TINY).unwrap();
+    let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+    Command::new(env!("CARGO_BIN_EXE_tactx"))
+        .args([
+            "generate",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--threads",
+            &threads.to_string(),
+        ])
+        .args(["--assets", assets.to_str().unwrap()])
+        .output()
+        .unwrap()
+}
+
+fn files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut out = vec![(
+        PathBuf::from("manifest.json"),
+        std::fs::read(dir.join("manifest.json")).unwrap(),
+    )];
+    let mut shards: Vec<_> = std::fs::read_dir(dir.join("shards"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    shards.sort();
+    for p in shards {
+        out.push((p.file_name().unwrap().into(), std::fs::read(&p).unwrap()));
+    }
+    out
+}
+
+fn ok(out: &Output) {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+fn err_line(out: &Output) -> String {
+    assert!(!out.status.success());
+    let e = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(!e.contains("panicked"), "{e}");
+    e.lines()
+        .find(|l| l.starts_with("error"))
+        .unwrap_or_else(|| panic!("no error line: {e}"))
+        .to_string()
+}
+
+#[test]
+fn same_preset_same_bytes_whatever_the_threads_and_resume_after_interruption() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    ok(&generate(tmp.path(), &a, 1));
+    ok(&generate(tmp.path(), &b, 2));
+    let (fa, fb) = (files(&a), files(&b));
+    assert_eq!(
+        fa.len(),
+        1 + 12,
+        "manifest plus 6 configurations x 2 trajectories"
+    );
+    for ((na, ba), (nb, bb)) in fa.iter().zip(&fb) {
+        assert_eq!(na, nb);
+        assert!(ba == bb, "{} differs between 1 and 2 threads", na.display());
+    }
+    // An interrupted run: one shard gone, one half-written temporary, no manifest.
+    std::fs::remove_file(b.join("shards/traj-000003.safetensors")).unwrap();
+    std::fs::write(b.join("shards/traj-000004.partial"), b"half").unwrap();
+    std::fs::remove_file(b.join("manifest.json")).unwrap();
+    ok(&generate(tmp.path(), &b, 2));
+    for ((na, ba), (_, bb)) in fa.iter().zip(&files(&b)) {
+        assert!(ba == bb, "{} differs after resuming", na.display());
+    }
+}
+
+#[test]
+fn the_dataset_reads_back_with_pairs_labels_and_splits() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("ds");
+    ok(&generate(tmp.path(), &out, 2));
+    let ds = Dataset::open(&out).unwrap();
+    let m = &ds.manifest;
+    assert_eq!(m.trajectories.len(), 12);
+    let mut mountings: Vec<&str> = m.trajectories.iter().map(|t| t.mounting.as_str()).collect();
+    mountings.dedup();
+    assert_eq!(mountings, ["DE", "ED", "EF", "FE", "FD", "DF"]);
+    assert!(
+        m.trajectories
+            .iter()
+            .any(|t| t.split == tactx::dataset::Split::Val)
+    );
+    assert!(
+        m.trajectories
+            .iter()
+            .any(|t| t.split == tactx::dataset::Split::Train)
+    );
+    let mut contact_frames = 0;
+    for (k, t) in m.trajectories.iter().enumerate() {
+        let shard = ds.shard(k).unwrap();
+        assert_eq!(
+            shard.contact().iter().map(|&c| c as u8).collect::<Vec<_>>(),
+            t.contact
+        );
+        // Approach starts out of contact; the stable grasp is in contact.
+        assert_eq!(t.contact[0], 0, "trajectory {k} starts in contact");
+        assert_eq!(
+            t.contact[25], 1,
+            "trajectory {k} is not in contact mid-grasp"
+        );
+        contact_frames += t.contact.iter().filter(|&&c| c == 1).count();
+        // The label follows from the stored observations (Daimon decoded from int8).
+        for f in [0, 12, 25, 40, 53] {
+            let (l, r) = (shard.observation(0, f), shard.observation(1, f));
+            assert_eq!(l.kind(), t.left);
+            assert_eq!(
+                contact_gate([&l, &r]),
+                t.contact[f] == 1,
+                "trajectory {k} frame {f}"
+            );
+            // The load-time rotation keeps what each sensor measures, and undoes itself.
+            let rr = ds.rotation().apply(&r);
+            assert_eq!(ds.rotation().apply(&rr), r);
+        }
+    }
+    assert!(contact_frames > 12 * 20, "{contact_frames} contact frames");
+}
+
+#[test]
+fn damaged_files_get_one_clear_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("ds");
+    ok(&generate(tmp.path(), &out, 2));
+    let shard = out.join("shards/traj-000000.safetensors");
+    let bytes = std::fs::read(&shard).unwrap();
+    std::fs::write(&shard, &bytes[..bytes.len() / 2]).unwrap();
+    let e = Dataset::open(&out)
+        .unwrap()
+        .shard(0)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("traj-000000.safetensors") && e.contains("truncated"),
+        "{e}"
+    );
+    // Same length, garbage header.
+    let mut junk = bytes.clone();
+    junk[8..40].copy_from_slice(&[b'#'; 32]);
+    std::fs::write(&shard, &junk).unwrap();
+    let e = Dataset::open(&out)
+        .unwrap()
+        .shard(0)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("traj-000000.safetensors") && e.contains("safetensors"),
+        "{e}"
+    );
+    // A manifest with a wrong field.
+    let mpath = out.join("manifest.json");
+    let text = std::fs::read_to_string(&mpath).unwrap();
+    std::fs::write(&mpath, text.replacen("\"split\":\"", "\"split\":\"x", 1)).unwrap();
+    let e = Dataset::open(&out).unwrap_err().to_string();
+    assert!(e.contains("manifest.json") && e.contains("split"), "{e}");
+    // An output path that is a file, not a folder.
+    let file = tmp.path().join("a_file");
+    std::fs::write(&file, b"x").unwrap();
+    let line = err_line(&generate(tmp.path(), &file.join("sub"), 1));
+    assert!(line.contains("a_file"), "{line}");
+}
+
+#[test]
+fn python_reads_it_with_safetensors_and_json_alone() {
+    let probe = Command::new("python3")
+        .args(["-c", "import safetensors.numpy, numpy"])
+        .output();
+    if !matches!(probe, Ok(ref o) if o.status.success()) {
+        // .ci/run installs them; a developer machine without them skips this one check.
+        eprintln!("python3 with safetensors and numpy not found: skipped");
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("ds");
+    ok(&generate(tmp.path(), &out, 2));
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/read_dataset.py");
+    let run = Command::new("python3")
+        .arg(&script)
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}{}",
+        String::from_utf8_lossy(&run.stdout),
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let text = String::from_utf8_lossy(&run.stdout);
+    assert!(
+        text.contains("frames 648") && text.contains("daimon (54, 224, 224, 3)"),
+        "{text}"
+    );
+}
