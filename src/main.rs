@@ -46,6 +46,30 @@ enum Command {
     /// Deterministic: the same preset gives byte-identical files whatever the thread count.
     /// An interrupted run resumes: finished shards are kept and the manifest is written last.
     Generate(GenerateArgs),
+    /// Show one trajectory of a dataset in rerun, on a per-frame timeline: pads and indentor
+    /// with their poses, contact forces, Daimon depth and shear images, the eFlesh field
+    /// (arrows and values per magnetometer), the FlexiTac grid.
+    ///
+    /// With --save the recording is written to a file and no viewer is needed; without it a
+    /// rerun viewer is spawned (the `rerun` binary must be on PATH).
+    #[cfg(feature = "rerun")]
+    View(ViewArgs),
+}
+
+#[cfg(feature = "rerun")]
+#[derive(Debug, Args)]
+struct ViewArgs {
+    /// Dataset folder (written by `tactx generate`).
+    dir: PathBuf,
+    /// Trajectory id to show.
+    #[arg(long, default_value_t = 0)]
+    episode: u64,
+    /// Write the recording to this .rrd file instead of spawning a viewer.
+    #[arg(long)]
+    save: Option<PathBuf>,
+    /// Assets folder [default: ./assets, else the source tree's].
+    #[arg(long)]
+    assets: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
@@ -148,6 +172,8 @@ fn main() -> ExitCode {
         Command::Probe(args) => run_probe(args),
         Command::Grasp(args) => run_grasp(args),
         Command::Generate(args) => run_generate(args),
+        #[cfg(feature = "rerun")]
+        Command::View(args) => run_view(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -217,7 +243,7 @@ fn run_probe(args: ProbeArgs) -> Result<()> {
         let daimon = sensor_models::DaimonParams::load(&assets.sensors().join("daimon.toml"))?;
         let (rec, tmp) = tactx::recording::create("tactx_probe", path)?;
         let base = format!("probe/{}/{}", args.sensor, indentor.name);
-        tactx::recording::log_observation(&rec, &base, &applied, &obs, &daimon)?;
+        tactx::recording::log_observation(&rec, &base, applied.normal_force, &obs, &daimon)?;
         tactx::recording::finish(rec, &tmp, path)?;
         if !args.json {
             println!("saved {}", path.display());
@@ -292,5 +318,44 @@ fn run_generate(args: GenerateArgs) -> Result<()> {
         start.elapsed().as_secs_f64(),
         pool.current_num_threads()
     );
+    Ok(())
+}
+
+#[cfg(feature = "rerun")]
+fn run_view(args: ViewArgs) -> Result<()> {
+    let assets = AssetPaths::new(args.assets.clone().unwrap_or_else(default_dir));
+    let ds = tactx::dataset::manifest::Dataset::open(&args.dir)?;
+    let k = ds
+        .manifest
+        .trajectories
+        .iter()
+        .position(|t| t.id == args.episode)
+        .with_context(|| {
+            format!(
+                "{}: no trajectory with id {} (ids 0 to {})",
+                args.dir.display(),
+                args.episode,
+                ds.manifest.trajectories.len().saturating_sub(1)
+            )
+        })?;
+    let catalogue = sim::IndentorCatalogue::load(&assets.indentors())?;
+    let daimon = sensor_models::DaimonParams::load(&assets.sensors().join("daimon.toml"))?;
+    let eflesh = EFleshParams::load(&assets.sensors().join("eflesh.toml"))?;
+    match &args.save {
+        Some(path) => {
+            let (rec, tmp) = tactx::recording::create("tactx_view", path)?;
+            tactx::recording::log_trajectory(&rec, &ds, k, &catalogue, &daimon, &eflesh)?;
+            tactx::recording::finish(rec, &tmp, path)?;
+            println!("saved {}", path.display());
+        }
+        None => {
+            let rec = rerun::RecordingStreamBuilder::new("tactx_view").spawn().map_err(|e| {
+                let first = e.to_string().lines().next().unwrap_or_default().to_string();
+                anyhow::anyhow!("cannot spawn a rerun viewer ({first}); install one (pip install rerun-sdk==0.36.3) or use --save FILE.rrd")
+            })?;
+            tactx::recording::log_trajectory(&rec, &ds, k, &catalogue, &daimon, &eflesh)?;
+            rec.flush_blocking()?;
+        }
+    }
     Ok(())
 }

@@ -8,7 +8,7 @@ use rerun::{ChannelDatatype, ColorModel, RecordingStream};
 
 use sensor_models::daimon::COMPOSITE_SHAPE;
 use sensor_models::observation::{DAIMON_SIZE, FLEXITAC_COLS, FLEXITAC_ROWS};
-use sensor_models::{Contact, DaimonParams, Observation};
+use sensor_models::{DaimonParams, Observation};
 
 /// A recording written to `path` with no viewer running; finish it with [`finish`].
 pub fn create(app: &'static str, path: &Path) -> Result<(RecordingStream, std::path::PathBuf)> {
@@ -33,17 +33,17 @@ fn f32_bytes(v: &[f32]) -> Vec<u8> {
     v.iter().flat_map(|x| x.to_le_bytes()).collect()
 }
 
-/// Logs `obs` (and the contact that made it) under `base`, at the stream's current time.
+/// Logs `obs` (and the normal force that made it, N) under `base`, at the stream's current time.
 pub fn log_observation(
     rec: &RecordingStream,
     base: &str,
-    contact: &Contact,
+    normal_force: f64,
     obs: &Observation,
     daimon: &DaimonParams,
 ) -> Result<()> {
     rec.log(
         format!("{base}/normal_force_n"),
-        &rerun::Scalars::single(contact.normal_force),
+        &rerun::Scalars::single(normal_force),
     )?;
     match obs {
         Observation::Daimon(o) => {
@@ -85,6 +85,147 @@ pub fn log_observation(
                 format!("{base}/raw"),
                 &rerun::Image::from_l8(o.raw.clone(), res),
             )?;
+        }
+    }
+    Ok(())
+}
+
+fn transform(p: &[f64]) -> rerun::Transform3D {
+    rerun::Transform3D::from_translation_rotation(
+        [p[0] as f32, p[1] as f32, p[2] as f32],
+        rerun::Quaternion::from_xyzw([p[3] as f32, p[4] as f32, p[5] as f32, p[6] as f32]),
+    )
+}
+
+/// The indentor's solid as rerun geometry, in its body frame.
+fn log_shape(rec: &RecordingStream, path: &str, shape: &sensor_models::Shape) -> Result<()> {
+    use sensor_models::Shape;
+    let f = |v: f64| v as f32;
+    match shape {
+        Shape::Sphere { radius } => rec.log_static(
+            path,
+            &rerun::Ellipsoids3D::from_half_sizes([[f(*radius); 3]]),
+        )?,
+        Shape::Ellipsoid { semi_axes: a } => rec.log_static(
+            path,
+            &rerun::Ellipsoids3D::from_half_sizes([[f(a[0]), f(a[1]), f(a[2])]]),
+        )?,
+        Shape::Cylinder {
+            radius,
+            half_length,
+        }
+        | Shape::Ring {
+            outer_radius: radius,
+            half_length,
+            ..
+        } => rec.log_static(
+            path,
+            &rerun::Cylinders3D::from_lengths_and_radii([f(2.0 * half_length)], [f(*radius)]),
+        )?,
+        Shape::Cuboid { half_extents: h } => rec.log_static(
+            path,
+            &rerun::Boxes3D::from_half_sizes([[f(h[0]), f(h[1]), f(h[2])]]),
+        )?,
+        Shape::Prism {
+            vertices,
+            half_length,
+        } => {
+            let ring = |z: f64| -> Vec<[f32; 3]> {
+                vertices
+                    .iter()
+                    .chain(vertices.first())
+                    .map(|v| [f(v[0]), f(v[1]), f(z)])
+                    .collect()
+            };
+            rec.log_static(
+                path,
+                &rerun::LineStrips3D::new([ring(-half_length), ring(*half_length)]),
+            )?
+        }
+    }
+    Ok(())
+}
+
+/// Logs trajectory `k` of `ds` on the `frame` and `sim_time` timelines: the pads and the
+/// indentor with their poses, each pad's normal force as an arrow, and both fingers' signals
+/// (Daimon depth and shear images, eFlesh field per magnetometer as arrows and values,
+/// FlexiTac grid), each under its own pad.
+pub fn log_trajectory(
+    rec: &RecordingStream,
+    ds: &crate::dataset::manifest::Dataset,
+    k: usize,
+    catalogue: &sim::IndentorCatalogue,
+    daimon: &DaimonParams,
+    eflesh: &sensor_models::EFleshParams,
+) -> Result<()> {
+    let t = &ds.manifest.trajectories[k];
+    let shard = ds.shard(k)?;
+    let indentor = catalogue.get(&t.object)?;
+    rec.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
+    log_shape(rec, "world/indentor/solid", &indentor.shape)?;
+    let sides = [("left", t.left), ("right", t.right)];
+    for (side, kind) in sides {
+        rec.log_static(
+            format!("world/gripper/{side}_pad/skin"),
+            &rerun::Boxes3D::from_centers_and_half_sizes(
+                [[0.0, 0.0, -0.001]],
+                [[0.013, 0.016, 0.001]],
+            ),
+        )?;
+        rec.log_static(
+            format!("world/gripper/{side}_pad"),
+            &rerun::TextDocument::new(format!("{side} finger: {kind}")),
+        )?;
+    }
+    let (time, pose, pads, force) = (
+        shard.time(),
+        shard.f64s("indentor_pose"),
+        shard.f64s("pad_poses"),
+        shard.f64s("normal_force"),
+    );
+    let contact = shard.contact();
+    // Arrows: 5 mm per newton of normal force; 5 mm per 1000 uT of field change.
+    const FORCE_M_PER_N: f32 = 0.005;
+    const FIELD_M_PER_UT: f32 = 5e-6;
+    for f in 0..shard.frames() {
+        rec.set_time_sequence("frame", f as i64);
+        rec.set_duration_secs("sim_time", time[f]);
+        rec.log("world/indentor", &transform(&pose[7 * f..7 * f + 7]))?;
+        rec.log("contact", &rerun::Scalars::single(contact[f] as u8 as f64))?;
+        for (s, (side, _)) in sides.iter().enumerate() {
+            let base = format!("world/gripper/{side}_pad");
+            rec.log(
+                base.as_str(),
+                &transform(&pads[14 * f + 7 * s..14 * f + 7 * s + 7]),
+            )?;
+            let n = force[2 * f + s];
+            rec.log(
+                format!("{base}/force"),
+                &rerun::Arrows3D::from_vectors([[0.0, 0.0, -(n as f32) * FORCE_M_PER_N]])
+                    .with_origins([[0.0, 0.0, (n as f32) * FORCE_M_PER_N]]),
+            )?;
+            let obs = shard.observation(s, f);
+            if let Observation::EFlesh(e) = &obs {
+                let origins: Vec<[f32; 3]> = eflesh
+                    .magnetometers
+                    .iter()
+                    .map(|[x, y]| [*x as f32, *y as f32, -eflesh.flesh_thickness as f32])
+                    .collect();
+                let vectors: Vec<[f32; 3]> = (0..5)
+                    .map(|i| {
+                        [
+                            e.field_ut[3 * i] * FIELD_M_PER_UT,
+                            e.field_ut[3 * i + 1] * FIELD_M_PER_UT,
+                            e.field_ut[3 * i + 2] * FIELD_M_PER_UT,
+                        ]
+                    })
+                    .collect();
+                rec.log(
+                    format!("{base}/eflesh/field_arrows"),
+                    &rerun::Arrows3D::from_vectors(vectors).with_origins(origins),
+                )?;
+            }
+            log_observation(rec, &format!("{base}/{}", obs.kind()), n, &obs, daimon)?;
         }
     }
     Ok(())

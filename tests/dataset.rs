@@ -215,3 +215,40 @@ fn python_reads_it_with_safetensors_and_json_alone() {
         "{text}"
     );
 }
+
+#[cfg(feature = "rerun")]
+#[test]
+fn view_saves_a_recording_of_one_trajectory_without_a_viewer() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("ds");
+    ok(&generate(tmp.path(), &out, 2));
+    let view = |episode: &str, rrd: &Path| {
+        Command::new(env!("CARGO_BIN_EXE_tactx"))
+            .args([
+                "view",
+                out.to_str().unwrap(),
+                "--episode",
+                episode,
+                "--save",
+                rrd.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap()
+    };
+    // Trajectory 0 is D-E: Daimon images make the recording large.
+    let rrd = tmp.path().join("t0.rrd");
+    ok(&view("0", &rrd));
+    let bytes = std::fs::read(&rrd).unwrap();
+    assert_eq!(&bytes[..3], b"RRF");
+    assert!(
+        bytes.len() > 54 * 100_000,
+        "{} bytes for 54 Daimon frames",
+        bytes.len()
+    );
+    let line = err_line(&view("99", &tmp.path().join("t99.rrd")));
+    assert!(
+        line.contains("99") && line.contains("ids 0 to 11"),
+        "{line}"
+    );
+    assert!(!tmp.path().join("t99.rrd").exists());
+}

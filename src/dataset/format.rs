@@ -9,6 +9,7 @@
 //! | `grasp_force` | F64 | [N] | commanded squeeze per finger (N) |
 //! | `normal_force` | F64 | [N, 2] | left and right pad normal force (N) |
 //! | `indentor_pose` | F64 | [N, 7] | world pose: x, y, z (m), qx, qy, qz, qw |
+//! | `pad_poses` | F64 | [N, 2, 7] | left and right pad world poses, as above |
 //! | `contact` | U8 | [N] | contact-gate label (1 = contact) |
 //! | `S.daimon.image` | I8 | [N, 224, 224, 3] | depth, shear x, shear y, quantized |
 //! | `S.daimon.scale` | F32 | [N, 3] | mm per quantization step of each channel |

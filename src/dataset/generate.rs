@@ -222,9 +222,8 @@ fn run_job(
     let contact: Vec<bool> = (0..traj.frames.len())
         .map(|k| contact_gate([&obs[0][k], &obs[1][k]]))
         .collect();
-    let pose = |f: &sim::Frame| {
-        let t = f.indentor_pose.translation.vector;
-        let q = f.indentor_pose.rotation.coords;
+    let pose = |p: &nalgebra::Isometry3<f64>| {
+        let (t, q) = (p.translation.vector, p.rotation.coords);
         [t.x, t.y, t.z, q.x, q.y, q.z, q.w]
     };
     let data = ShardData {
@@ -237,7 +236,12 @@ fn run_job(
             .iter()
             .map(|f| [f.contacts[0].normal_force, f.contacts[1].normal_force])
             .collect(),
-        indentor_pose: traj.frames.iter().map(pose).collect(),
+        indentor_pose: traj.frames.iter().map(|f| pose(&f.indentor_pose)).collect(),
+        pad_poses: traj
+            .frames
+            .iter()
+            .map(|f| [pose(&f.pad_poses[0]), pose(&f.pad_poses[1])])
+            .collect(),
         contact: contact.clone(),
         obs,
     };

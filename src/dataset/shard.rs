@@ -26,6 +26,8 @@ pub struct ShardData {
     pub normal_force: Vec<[f64; 2]>,
     /// Indentor world pose, x y z qx qy qz qw, per frame.
     pub indentor_pose: Vec<[f64; 7]>,
+    /// Left and right pad world poses, x y z qx qy qz qw, per frame.
+    pub pad_poses: Vec<[[f64; 7]; 2]>,
     /// Contact-gate label, per frame.
     pub contact: Vec<bool>,
     /// Observations of the left and right finger, per frame.
@@ -65,6 +67,12 @@ pub fn serialize(d: &ShardData) -> Result<Vec<u8>, safetensors::SafeTensorError>
             Dtype::F64,
             vec![n, 7],
             f64_bytes(d.indentor_pose.iter().flatten()),
+        ),
+        (
+            "pad_poses".into(),
+            Dtype::F64,
+            vec![n, 2, 7],
+            f64_bytes(d.pad_poses.iter().flatten().flatten()),
         ),
         (
             "contact".into(),
@@ -238,6 +246,8 @@ impl Shard {
         self.expect("time", Dtype::F64, &[n])?;
         self.expect("contact", Dtype::U8, &[n])?;
         self.expect("normal_force", Dtype::F64, &[n, 2])?;
+        self.expect("indentor_pose", Dtype::F64, &[n, 7])?;
+        self.expect("pad_poses", Dtype::F64, &[n, 2, 7])?;
         for (side, kind) in SIDES.iter().zip(self.sensors) {
             match kind {
                 SensorKind::Daimon => {
@@ -293,7 +303,13 @@ impl Shard {
 
     /// Timestamps (s).
     pub fn time(&self) -> Vec<f64> {
-        self.bytes("time")
+        self.f64s("time")
+    }
+
+    /// A float64 tensor, flattened (`time`, `opening`, `grasp_force`, `normal_force`,
+    /// `indentor_pose`, `pad_poses`).
+    pub fn f64s(&self, name: &str) -> Vec<f64> {
+        self.bytes(name)
             .chunks_exact(8)
             .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
             .collect()
