@@ -63,4 +63,61 @@ criterion_group! {
     config = Criterion::default().sample_size(10).measurement_time(std::time::Duration::from_secs(5));
     targets = bench
 }
-criterion_main!(benches);
+
+/// One trajectory of the paired dataset, both fingers observed and its shard written to disk
+/// (a fresh id each iteration, so nothing is resumed), for each kind of pair.
+fn bench_generate(c: &mut Criterion) {
+    use sensor_models::SensorKind::*;
+    use tactx::dataset::pairing::Mounting;
+    let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+    let sim = Simulator::load(
+        &assets.join("franka_hand.urdf"),
+        &assets.join("indentors.toml"),
+    )
+    .unwrap();
+    let sensors = SensorSet::load(&assets.join("sensors")).unwrap();
+    let exp_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/ci.toml");
+    let exp = tactx::experiment::Experiment::load(&exp_path).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    let mut g = c.benchmark_group("generate");
+    let mut id = 0u64;
+    for m in [
+        Mounting {
+            left: Daimon,
+            right: EFlesh,
+        },
+        Mounting {
+            left: EFlesh,
+            right: FlexiTac,
+        },
+        Mounting {
+            left: FlexiTac,
+            right: Daimon,
+        },
+    ] {
+        g.bench_function(format!("one_trajectory_to_disk/{}", m.label()), |b| {
+            b.iter(|| {
+                id += 1;
+                tactx::dataset::generate::write_trajectory(
+                    &sim,
+                    &sensors,
+                    &exp,
+                    out.path(),
+                    m,
+                    "square",
+                    id,
+                )
+                .unwrap()
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group! {
+    name = generate_benches;
+    config = Criterion::default().sample_size(10).measurement_time(std::time::Duration::from_secs(5));
+    targets = bench_generate
+}
+
+criterion_main!(benches, generate_benches);

@@ -173,6 +173,46 @@ pub const CHANNELS: [&str; 5] = [
 /// How the load-time rotation works (copied into every manifest).
 pub const ROTATION: &str = "shards store each finger's reading as recorded; at load time the right finger's sensor is turned by 180 degrees about the gripper's approach axis (pad y): columns mirrored (x -> -x), in-plane x components negated, eFlesh chips at mirrored positions swapped; normal components keep their sign";
 
+/// Simulates, observes and writes trajectory `id` (mounting `mounting`, object `object`) of
+/// `exp` into `out/shards/`, as `generate` does for each of its jobs; returns its manifest
+/// entry. The shard is kept if it is already there and checks.
+#[allow(clippy::too_many_arguments)]
+pub fn write_trajectory(
+    sim: &Simulator,
+    sensors: &SensorSet,
+    exp: &Experiment,
+    out: &Path,
+    mounting: Mounting,
+    object: &str,
+    id: u64,
+) -> anyhow::Result<TrajectoryEntry> {
+    let cfg = exp
+        .dataset
+        .as_ref()
+        .ok_or_else(|| anyhow::anyhow!("the preset has no [dataset] section"))?;
+    let object_id = sim
+        .catalogue()
+        .names()
+        .position(|n| n == object)
+        .ok_or_else(|| anyhow::anyhow!("unknown object {object}"))?;
+    std::fs::create_dir_all(out.join("shards"))?;
+    let job = Job {
+        id,
+        mounting,
+        object_id,
+        object: object.to_string(),
+    };
+    run_job(
+        sim,
+        sensors,
+        exp,
+        cfg,
+        out,
+        exp.protocol.phases.total(),
+        &job,
+    )
+}
+
 fn run_job(
     sim: &Simulator,
     sensors: &SensorSet,
