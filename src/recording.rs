@@ -90,6 +90,13 @@ pub fn log_observation(
     Ok(())
 }
 
+fn iso(p: &[f64]) -> nalgebra::Isometry3<f64> {
+    let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+        p[6], p[3], p[4], p[5],
+    ));
+    nalgebra::Isometry3::from_parts(nalgebra::Translation3::new(p[0], p[1], p[2]), q)
+}
+
 fn transform(p: &[f64]) -> rerun::Transform3D {
     rerun::Transform3D::from_translation_rotation(
         [p[0] as f32, p[1] as f32, p[2] as f32],
@@ -199,10 +206,25 @@ pub fn log_trajectory(
                 &transform(&pads[14 * f + 7 * s..14 * f + 7 * s + 7]),
             )?;
             let n = force[2 * f + s];
+            // The contact point: where the indentor's centre projects onto the pad (its
+            // lowest point for the symmetric indentors), in the pad frame.
+            let pad = iso(&pads[14 * f + 7 * s..14 * f + 7 * s + 7]);
+            let rel = pad.inverse_transform_point(&nalgebra::Point3::from(
+                iso(&pose[7 * f..7 * f + 7]).translation.vector,
+            ));
+            let (cx, cy) = (rel.x as f32, rel.y as f32);
+            if n > 0.0 {
+                rec.log(
+                    format!("{base}/contact_point"),
+                    &rerun::Points3D::new([[cx, cy, 0.0]]).with_radii([0.0008]),
+                )?;
+            } else {
+                rec.log(format!("{base}/contact_point"), &rerun::Clear::flat())?;
+            }
+            let len = n as f32 * FORCE_M_PER_N;
             rec.log(
                 format!("{base}/force"),
-                &rerun::Arrows3D::from_vectors([[0.0, 0.0, -(n as f32) * FORCE_M_PER_N]])
-                    .with_origins([[0.0, 0.0, (n as f32) * FORCE_M_PER_N]]),
+                &rerun::Arrows3D::from_vectors([[0.0, 0.0, -len]]).with_origins([[cx, cy, len]]),
             )?;
             let obs = shard.observation(s, f);
             if let Observation::EFlesh(e) = &obs {

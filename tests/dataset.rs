@@ -134,8 +134,10 @@ fn the_dataset_reads_back_with_pairs_labels_and_splits() {
                 "trajectory {k} frame {f}"
             );
             // The load-time rotation keeps what each sensor measures, and undoes itself.
-            let rr = ds.rotation().apply(&r);
-            assert_eq!(ds.rotation().apply(&rr), r);
+            let [al, ar] = ds.aligned_pair(&shard, f);
+            assert_eq!(al, l);
+            assert_eq!(ds.rotation().apply(&ar), r);
+            assert_eq!(contact_gate([&al, &ar]), t.contact[f] == 1);
         }
     }
     assert!(contact_frames > 12 * 20, "{contact_frames} contact frames");

@@ -143,6 +143,16 @@ impl Dataset {
         )
     }
 
+    /// Frame `frame` of a mapped shard as a training pair: the left finger's observation as
+    /// recorded and the right finger's turned by the load-time rotation ([`Rotation180`]),
+    /// so that both show the contact in the same place.
+    pub fn aligned_pair(&self, shard: &Shard, frame: usize) -> [sensor_models::Observation; 2] {
+        [
+            shard.observation(0, frame),
+            self.rotation.apply(&shard.observation(1, frame)),
+        ]
+    }
+
     /// The load-time rotation of the right finger's sensor.
     pub fn rotation(&self) -> &Rotation180 {
         &self.rotation
