@@ -252,17 +252,38 @@ fn run_probe(args: ProbeArgs) -> Result<()> {
     Ok(())
 }
 
-fn run_grasp(args: GraspArgs) -> Result<()> {
-    let assets = AssetPaths::new(args.assets.clone().unwrap_or_else(default_dir));
-    let exp = tactx::experiment::Experiment::load(&args.config)?;
+/// What the trajectory-parallel commands share: the simulator, the three sensor models, a
+/// worker pool of `threads` (all cores by default) and a progress bar counting `what`.
+fn workers(
+    assets: &AssetPaths,
+    threads: Option<usize>,
+    what: &str,
+) -> Result<(
+    sim::Simulator,
+    tactx::sensors::SensorSet,
+    rayon::ThreadPool,
+    indicatif::ProgressBar,
+)> {
     let sim = sim::Simulator::load(&assets.gripper(), &assets.indentors())?;
     let sensors = tactx::sensors::SensorSet::load(&assets.sensors())?;
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.unwrap_or(0))
+        .num_threads(threads.unwrap_or(0))
         .build()?;
-    let bar = indicatif::ProgressBar::new(0).with_style(indicatif::ProgressStyle::with_template(
-        "{spinner} grasps {pos}/{len} [{elapsed_precise}] {wide_bar} eta {eta}",
-    )?);
+    let style = indicatif::ProgressStyle::with_template(&format!(
+        "{{spinner}} {what} {{pos}}/{{len}} [{{elapsed_precise}}] {{wide_bar}} eta {{eta}}"
+    ))?;
+    Ok((
+        sim,
+        sensors,
+        pool,
+        indicatif::ProgressBar::new(0).with_style(style),
+    ))
+}
+
+fn run_grasp(args: GraspArgs) -> Result<()> {
+    let assets = AssetPaths::new(args.assets.clone().unwrap_or_else(default_dir));
+    let exp = tactx::experiment::Experiment::load(&args.config)?;
+    let (sim, sensors, pool, bar) = workers(&assets, args.threads, "grasps")?;
     let start = std::time::Instant::now();
     let rows = pool.install(|| tactx::grasp::survey(&sim, &sensors, &exp, &bar))?;
     bar.finish_and_clear();
@@ -298,14 +319,7 @@ fn run_generate(args: GenerateArgs) -> Result<()> {
     }
     let text = std::fs::read_to_string(&args.config)
         .with_context(|| format!("{}: cannot read", args.config.display()))?;
-    let sim = sim::Simulator::load(&assets.gripper(), &assets.indentors())?;
-    let sensors = tactx::sensors::SensorSet::load(&assets.sensors())?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.unwrap_or(0))
-        .build()?;
-    let bar = indicatif::ProgressBar::new(0).with_style(indicatif::ProgressStyle::with_template(
-        "{spinner} trajectories {pos}/{len} [{elapsed_precise}] {wide_bar} eta {eta}",
-    )?);
+    let (sim, sensors, pool, bar) = workers(&assets, args.threads, "trajectories")?;
     let start = std::time::Instant::now();
     let manifest = pool.install(|| {
         tactx::dataset::generate::generate(&sim, &sensors, &exp, &text, &args.out, &bar)
