@@ -11,8 +11,12 @@ use tactx::dataset::pairing::contact_gate;
 const TINY: &str = "seed = 7\n[protocol]\nframe_rate = 30.0\n[grasp]\nepisodes_per_indentor = 1\n[dataset]\ntrajectories_per_config = 2\nval_fraction = 0.5\nindentors = [\"small_ball\", \"square\"]\n";
 
 fn generate(dir: &Path, out: &Path, threads: usize) -> Output {
+    generate_preset(dir, out, threads, TINY)
+}
+
+fn generate_preset(dir: &Path, out: &Path, threads: usize, preset: &str) -> Output {
     let cfg = dir.join("tiny.toml");
-    std::fs::write(&cfg, TINY).unwrap();
+    std::fs::write(&cfg, preset).unwrap();
     let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
     Command::new(env!("CARGO_BIN_EXE_tactx"))
         .args([
@@ -253,4 +257,20 @@ fn view_saves_a_recording_of_one_trajectory_without_a_viewer() {
         "{line}"
     );
     assert!(!tmp.path().join("t99.rrd").exists());
+}
+
+#[test]
+fn a_resumed_run_never_adopts_a_shard_of_another_preset() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("ds");
+    ok(&generate(tmp.path(), &out, 2));
+    let first = std::fs::read(out.join("shards/traj-000000.safetensors")).unwrap();
+    // Interrupted before its manifest, then rerun with another seed into the same folder.
+    std::fs::remove_file(out.join("manifest.json")).unwrap();
+    ok(&generate_preset(tmp.path(), &out, 2, &TINY.replace("seed = 7", "seed = 8")));
+    let second = std::fs::read(out.join("shards/traj-000000.safetensors")).unwrap();
+    assert!(first != second, "the shard of seed 7 was kept for seed 8");
+    // With its manifest in place, a folder of another preset is refused outright.
+    let line = err_line(&generate(tmp.path(), &out, 2));
+    assert!(line.contains("another preset"), "{line}");
 }

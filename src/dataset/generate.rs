@@ -137,11 +137,18 @@ pub fn generate(
         }
     }
     progress.set_length(jobs.len() as u64);
-    let frames = exp.protocol.phases.total();
+    let plan = Plan {
+        sim,
+        sensors,
+        exp,
+        cfg,
+        out,
+        config_sha256: &config_sha256,
+    };
     let entries: Vec<TrajectoryEntry> = jobs
         .par_iter()
         .map(|job| {
-            let entry = run_job(sim, sensors, exp, cfg, out, frames, job);
+            let entry = run_job(&plan, job);
             progress.inc(1);
             entry
         })
@@ -175,8 +182,8 @@ pub const ROTATION: &str = "shards store each finger's reading as recorded; at l
 
 /// Simulates, observes and writes trajectory `id` (mounting `mounting`, object `object`) of
 /// `exp` into `out/shards/`, as `generate` does for each of its jobs; returns its manifest
-/// entry. The shard is kept if it is already there and checks.
-#[allow(clippy::too_many_arguments)]
+/// entry. The shard is kept if it is already there, checks, and came from the same preset
+/// (here: the preset's TOML serialization).
 pub fn write_trajectory(
     sim: &Simulator,
     sensors: &SensorSet,
@@ -202,26 +209,41 @@ pub fn write_trajectory(
         object_id,
         object: object.to_string(),
     };
+    let config_sha256 = format!("{:x}", Sha256::digest(toml::to_string(exp)?.as_bytes()));
     run_job(
+        &Plan {
+            sim,
+            sensors,
+            exp,
+            cfg,
+            out,
+            config_sha256: &config_sha256,
+        },
+        &job,
+    )
+}
+
+/// What every job of one generation shares.
+struct Plan<'a> {
+    sim: &'a Simulator,
+    sensors: &'a SensorSet,
+    exp: &'a Experiment,
+    cfg: &'a DatasetConfig,
+    out: &'a Path,
+    /// SHA-256 of the preset, stamped into every shard.
+    config_sha256: &'a str,
+}
+
+fn run_job(plan: &Plan<'_>, job: &Job) -> anyhow::Result<TrajectoryEntry> {
+    let Plan {
         sim,
         sensors,
         exp,
         cfg,
         out,
-        exp.protocol.phases.total(),
-        &job,
-    )
-}
-
-fn run_job(
-    sim: &Simulator,
-    sensors: &SensorSet,
-    exp: &Experiment,
-    cfg: &DatasetConfig,
-    out: &Path,
-    frames: usize,
-    job: &Job,
-) -> anyhow::Result<TrajectoryEntry> {
+        config_sha256,
+    } = *plan;
+    let frames = exp.protocol.phases.total();
     let rel = format!("shards/traj-{:06}.safetensors", job.id);
     let path = out.join(&rel);
     let split = split_of(exp.seed, job.id, cfg.val_fraction);
@@ -243,6 +265,7 @@ fn run_job(
     // Resume: a finished shard (it was renamed into place whole) that maps and checks.
     if let Ok(len) = std::fs::metadata(&path).map(|m| m.len())
         && let Ok(shard) = Shard::open(&path, frames, sides, len)
+        && shard.config_sha256() == Some(config_sha256)
     {
         return Ok(entry(len, shard.time(), shard.contact()));
     }
@@ -284,6 +307,7 @@ fn run_job(
             .collect(),
         contact: contact.clone(),
         obs,
+        config_sha256: config_sha256.to_string(),
     };
     let bytes = serialize(&data)?;
     write_atomic(&path, &bytes).map_err(|e| DatasetError::Output {

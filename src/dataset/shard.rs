@@ -32,6 +32,9 @@ pub struct ShardData {
     pub contact: Vec<bool>,
     /// Observations of the left and right finger, per frame.
     pub obs: [Vec<Observation>; 2],
+    /// SHA-256 of the preset that produced it (stored as the shard's metadata, so a resumed
+    /// run never adopts a shard of another preset).
+    pub config_sha256: String,
 }
 
 const SIDES: [&str; 2] = ["left", "right"];
@@ -154,7 +157,9 @@ pub fn serialize(d: &ShardData) -> Result<Vec<u8>, safetensors::SafeTensorError>
             Ok((name.clone(), TensorView::new(*dt, shape.clone(), bytes)?))
         })
         .collect::<Result<_, safetensors::SafeTensorError>>()?;
-    safetensors::serialize(views, None)
+    // One metadata key: its serialization cannot depend on map order.
+    let meta = HashMap::from([("config_sha256".to_string(), d.config_sha256.clone())]);
+    safetensors::serialize(views, Some(meta))
 }
 
 /// Writes `bytes` to `path` atomically (a temporary name, then a rename).
@@ -173,6 +178,7 @@ pub struct Shard {
     index: HashMap<String, (Dtype, Vec<usize>, std::ops::Range<usize>)>,
     frames: usize,
     sensors: [SensorKind; 2],
+    config_sha256: Option<String>,
 }
 
 impl Shard {
@@ -203,6 +209,12 @@ impl Shard {
             unsafe { memmap2::Mmap::map(&file) }.map_err(|e| bad(format!("cannot map: {e}")))?;
         let st = safetensors::SafeTensors::deserialize(&map)
             .map_err(|e| bad(format!("not a valid safetensors file: {e}")))?;
+        let (_, header) = safetensors::SafeTensors::read_metadata(&map)
+            .map_err(|e| bad(format!("not a valid safetensors file: {e}")))?;
+        let config_sha256 = header
+            .metadata()
+            .as_ref()
+            .and_then(|m| m.get("config_sha256").cloned());
         let base = map.as_ptr() as usize;
         let mut index = HashMap::new();
         for (name, view) in st.tensors() {
@@ -222,6 +234,7 @@ impl Shard {
             index,
             frames,
             sensors,
+            config_sha256,
         };
         shard.check()?;
         Ok(shard)
@@ -289,6 +302,11 @@ impl Shard {
             .chunks_exact(4)
             .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
             .collect()
+    }
+
+    /// SHA-256 of the preset that produced the shard (its metadata).
+    pub fn config_sha256(&self) -> Option<&str> {
+        self.config_sha256.as_deref()
     }
 
     /// Frames in the shard.
