@@ -267,7 +267,12 @@ fn a_resumed_run_never_adopts_a_shard_of_another_preset() {
     let first = std::fs::read(out.join("shards/traj-000000.safetensors")).unwrap();
     // Interrupted before its manifest, then rerun with another seed into the same folder.
     std::fs::remove_file(out.join("manifest.json")).unwrap();
-    ok(&generate_preset(tmp.path(), &out, 2, &TINY.replace("seed = 7", "seed = 8")));
+    ok(&generate_preset(
+        tmp.path(),
+        &out,
+        2,
+        &TINY.replace("seed = 7", "seed = 8"),
+    ));
     let second = std::fs::read(out.join("shards/traj-000000.safetensors")).unwrap();
     assert!(first != second, "the shard of seed 7 was kept for seed 8");
     // With its manifest in place, a folder of another preset is refused outright.
