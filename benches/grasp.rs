@@ -9,14 +9,19 @@ use rand_chacha::ChaCha8Rng;
 use sim::{ProtocolConfig, Simulator};
 use tactx::sensors::SensorSet;
 
-fn bench(c: &mut Criterion) {
+/// The shipped gripper, catalogue and sensor models.
+fn shipped_assets() -> (Simulator, SensorSet) {
     let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
     let sim = Simulator::load(
         &assets.join("franka_hand.urdf"),
         &assets.join("indentors.toml"),
     )
     .unwrap();
-    let sensors = SensorSet::load(&assets.join("sensors")).unwrap();
+    (sim, SensorSet::load(&assets.join("sensors")).unwrap())
+}
+
+fn bench(c: &mut Criterion) {
+    let (sim, sensors) = shipped_assets();
     let cfg = ProtocolConfig::default();
     let mut g = c.benchmark_group("trajectory");
     for name in ["small_ball", "square"] {
@@ -69,13 +74,7 @@ criterion_group! {
 fn bench_generate(c: &mut Criterion) {
     use sensor_models::SensorKind::*;
     use tactx::dataset::pairing::Mounting;
-    let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
-    let sim = Simulator::load(
-        &assets.join("franka_hand.urdf"),
-        &assets.join("indentors.toml"),
-    )
-    .unwrap();
-    let sensors = SensorSet::load(&assets.join("sensors")).unwrap();
+    let (sim, sensors) = shipped_assets();
     let exp_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/ci.toml");
     let exp = tactx::experiment::Experiment::load(&exp_path).unwrap();
     let out = tempfile::tempdir().unwrap();

@@ -145,7 +145,6 @@ pub fn table(rows: &[GraspSummary]) -> String {
         .iter()
         .map(|r| (r.indentor.clone(), r.mounting.clone()))
         .collect();
-    keys.dedup();
     keys.sort();
     keys.dedup();
     for (ind, mnt) in keys {

@@ -169,8 +169,9 @@ impl Daimon {
     /// The noise-free deformation field of `contact`.
     pub fn field(&self, contact: &Contact) -> DaimonField {
         let n_out = DAIMON_SIZE * DAIMON_SIZE;
+        // Without contact the solve returns at once with zero pressure.
+        let solution = self.solve(contact);
         if !contact.is_touching() {
-            let solution = self.solve(contact);
             return DaimonField {
                 solution,
                 depth: vec![0.0; n_out],
@@ -178,7 +179,6 @@ impl Daimon {
                 shear_y: vec![0.0; n_out],
             };
         }
-        let solution = self.solve(contact);
         let p = &solution.contact.pressure;
         let (qx, qy) = traction(contact, p, self.params.friction);
         let disp = self.solver.displacement(p, &qx, &qy);
