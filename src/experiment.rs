@@ -21,6 +21,9 @@ pub struct Experiment {
     /// The paired dataset (`tactx generate`).
     #[serde(default)]
     pub dataset: Option<crate::dataset::generate::DatasetConfig>,
+    /// TactX training (`tactx train`).
+    #[serde(default)]
+    pub train: Option<crate::train::TrainConfig>,
 }
 
 /// The extent of the grasp survey.
@@ -73,6 +76,10 @@ impl Experiment {
                     d.val_fraction
                 );
             }
+        }
+        if let Some(t) = &exp.train {
+            t.validate()
+                .with_context(|| format!("{}: [train]", path.display()))?;
         }
         Ok(exp)
     }

@@ -19,3 +19,4 @@ pub mod probe;
 #[cfg(feature = "rerun")]
 pub mod recording;
 pub mod sensors;
+pub mod train;

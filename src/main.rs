@@ -54,6 +54,79 @@ enum Command {
     /// rerun viewer is spawned (the `rerun` binary must be on PATH).
     #[cfg(feature = "rerun")]
     View(ViewArgs),
+    /// Train TactX on a paired dataset: the three encoder/decoder pairs, pairwise joint
+    /// training with the preset's objective, per-epoch losses (each term, train and val) to
+    /// the terminal, RUN/metrics.jsonl and RUN/train.rrd, checkpoints in RUN/checkpoints, and
+    /// at the end RUN/model.safetensors and one encoder per sensor in RUN/encoders.
+    ///
+    /// Deterministic for a seed; --resume continues an interrupted run from its last
+    /// checkpoint to the same result as an uninterrupted run.
+    Train(TrainArgs),
+    /// Encode every frame of a dataset with a run's trained encoders (each sensor's loaded
+    /// on its own) and write the posterior means with their sensor, finger, pair dataset,
+    /// trajectory, frame, object, split and contact label as one safetensors file.
+    Encode(EncodeArgs),
+}
+
+#[derive(Debug, Args)]
+struct TrainArgs {
+    /// Experiment preset (TOML) with a [train] section.
+    #[arg(long, default_value = "experiments/ci.toml")]
+    config: PathBuf,
+    /// Dataset folder (written by `tactx generate`).
+    #[arg(long)]
+    dataset: PathBuf,
+    /// Run folder (created; must not hold another run unless --resume).
+    #[arg(long)]
+    out: PathBuf,
+    /// Continue the run in --out from its last checkpoint.
+    #[arg(long)]
+    resume: bool,
+    /// Objective, overriding the preset's `train.loss.objective`.
+    #[arg(long, value_parser = parse_objective)]
+    objective: Option<tactx::train::loss::Objective>,
+    /// Pair datasets to train on, overriding `train.pairs` (e.g. D_DE,D_EF).
+    #[arg(long, value_delimiter = ',', value_parser = parse_pair)]
+    pairs: Option<Vec<tactx::dataset::pairing::PairDataset>>,
+    /// Epochs, overriding `train.epochs`.
+    #[arg(long)]
+    epochs: Option<usize>,
+    /// burn backend.
+    #[arg(long, value_enum, default_value = "flex")]
+    backend: tactx::train::Backend,
+    /// Worker threads for data loading [default: all cores].
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+#[derive(Debug, Args)]
+struct EncodeArgs {
+    /// Training run folder (its encoders/ are loaded, one per sensor).
+    #[arg(long)]
+    checkpoint: PathBuf,
+    /// Dataset folder (written by `tactx generate`).
+    #[arg(long)]
+    dataset: PathBuf,
+    /// Output file (.safetensors).
+    #[arg(long)]
+    out: PathBuf,
+    /// Frames per forward pass.
+    #[arg(long, default_value_t = 256)]
+    batch: usize,
+    /// burn backend.
+    #[arg(long, value_enum, default_value = "flex")]
+    backend: tactx::train::Backend,
+}
+
+fn parse_objective(s: &str) -> Result<tactx::train::loss::Objective, String> {
+    serde_json::from_value(serde_json::Value::String(s.to_string())).map_err(|_| {
+        format!("unknown objective `{s}`: expected tactx, recon_only, contrastive_only or l2_align")
+    })
+}
+
+fn parse_pair(s: &str) -> Result<tactx::dataset::pairing::PairDataset, String> {
+    serde_json::from_value(serde_json::Value::String(s.trim().to_string()))
+        .map_err(|_| format!("unknown pair dataset `{s}`: expected D_DE, D_EF or D_FD"))
 }
 
 #[cfg(feature = "rerun")]
@@ -174,6 +247,8 @@ fn main() -> ExitCode {
         Command::Generate(args) => run_generate(args),
         #[cfg(feature = "rerun")]
         Command::View(args) => run_view(args),
+        Command::Train(args) => run_train(args),
+        Command::Encode(args) => run_encode(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -331,6 +406,90 @@ fn run_generate(args: GenerateArgs) -> Result<()> {
         args.out.display(),
         start.elapsed().as_secs_f64(),
         pool.current_num_threads()
+    );
+    Ok(())
+}
+
+fn run_train(args: TrainArgs) -> Result<()> {
+    let exp = tactx::experiment::Experiment::load(&args.config)?;
+    let Some(mut cfg) = exp.train.clone() else {
+        bail!(
+            "{}: section [train] is missing (epochs, batch_size, ..., [train.model])",
+            args.config.display()
+        );
+    };
+    if let Some(o) = args.objective {
+        cfg.loss.objective = o;
+    }
+    if let Some(p) = args.pairs {
+        cfg.pairs = p;
+    }
+    if let Some(e) = args.epochs {
+        cfg.epochs = e;
+    }
+    cfg.validate()
+        .with_context(|| args.config.display().to_string())?;
+    if let Some(n) = args.threads {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .context("--threads")?;
+    }
+    let seed = cfg.seed.unwrap_or(exp.seed);
+    let start = std::time::Instant::now();
+    let summary = tactx::train::trainer::train(
+        &cfg,
+        seed,
+        &args.dataset,
+        &args.out,
+        &tactx::train::trainer::TrainOptions {
+            resume: args.resume,
+            stop_after: None,
+            backend: args.backend,
+            progress: true,
+        },
+    )?;
+    if let Some(last) = summary.epochs.last() {
+        println!("{}", tactx::train::trainer::epoch_line(last));
+    }
+    println!(
+        "trained {} epochs ({}) into {} in {:.1} s",
+        summary.epochs.len(),
+        cfg.loss.objective.name(),
+        args.out.display(),
+        start.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+fn run_encode(args: EncodeArgs) -> Result<()> {
+    let device = args.backend.device()?;
+    let encoders = tactx::train::encode::load_encoders(&args.checkpoint, &device)?;
+    let ds = tactx::dataset::manifest::Dataset::open(&args.dataset)?;
+    let latents = tactx::train::encode::encode_dataset(&encoders, &ds, args.batch)?;
+    let mut objects: Vec<(usize, String)> = ds
+        .manifest
+        .trajectories
+        .iter()
+        .map(|t| (t.object_id, t.object.clone()))
+        .collect();
+    objects.sort();
+    objects.dedup();
+    let mut names = vec![String::new(); objects.last().map_or(0, |o| o.0 + 1)];
+    for (id, name) in objects {
+        names[id] = name;
+    }
+    tactx::train::encode::write_latents(
+        &latents,
+        &names,
+        &args.checkpoint.display().to_string(),
+        &args.out,
+    )?;
+    println!(
+        "encoded {} frames ({}-D) into {}",
+        latents.len(),
+        latents.dim,
+        args.out.display()
     );
     Ok(())
 }

@@ -1,0 +1,237 @@
+//! Model files: the whole model and each sensor's encoder as safetensors through burn-store,
+//! with the architecture (and, for encoders, the sensor and its input normalization) in the
+//! file's metadata, so a file loaded into the wrong sensor or architecture is refused with a
+//! message instead of a panic.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use burn::prelude::*;
+use burn::store::{ModuleSnapshot, SafetensorsStore};
+use sensor_models::{Observation, SensorKind};
+
+use super::data::{Normalization, inputs};
+use super::model::{ModelConfig, Posterior, SensorEncoder, TactxModel, stable_ids};
+
+/// `tactx.format` of a whole-model file.
+pub const MODEL_FORMAT: &str = "tactx-model/1";
+/// `tactx.format` of a one-sensor encoder file.
+pub const ENCODER_FORMAT: &str = "tactx-encoder/1";
+
+fn tmp_path(path: &Path) -> PathBuf {
+    let mut s = path.as_os_str().to_owned();
+    s.push(".partial");
+    PathBuf::from(s)
+}
+
+fn save<M: ModuleSnapshot>(
+    module: &M,
+    path: &Path,
+    metadata: &[(&str, String)],
+) -> Result<()> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+    }
+    let tmp = tmp_path(path);
+    let mut store = SafetensorsStore::from_file(&tmp).overwrite(true);
+    for (k, v) in metadata {
+        store = store.metadata(*k, v.clone());
+    }
+    module
+        .save_into(&mut store)
+        .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", path.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("{}: cannot write", path.display()))?;
+    Ok(())
+}
+
+/// The metadata of a safetensors file, read from its header alone.
+pub fn read_metadata(path: &Path) -> Result<HashMap<String, String>> {
+    let file =
+        std::fs::File::open(path).with_context(|| format!("{}: cannot open", path.display()))?;
+    // SAFETY: read-only map of a file we do not modify while it is mapped.
+    let map = unsafe { memmap2::Mmap::map(&file) }
+        .with_context(|| format!("{}: cannot map", path.display()))?;
+    let (_, header) = safetensors::SafeTensors::read_metadata(&map)
+        .map_err(|e| anyhow::anyhow!("{}: not a safetensors file: {e}", path.display()))?;
+    Ok(header.metadata().clone().unwrap_or_default())
+}
+
+fn field<'a>(meta: &'a HashMap<String, String>, path: &Path, key: &str) -> Result<&'a str> {
+    meta.get(key).map(String::as_str).with_context(|| {
+        format!(
+            "{}: metadata has no `{key}`: not a file written by `tactx train`",
+            path.display()
+        )
+    })
+}
+
+fn model_config(meta: &HashMap<String, String>, path: &Path) -> Result<ModelConfig> {
+    serde_json::from_str(field(meta, path, "tactx.model")?)
+        .with_context(|| format!("{}: metadata `tactx.model` is not a model config", path.display()))
+}
+
+fn load<M: ModuleSnapshot>(module: &mut M, path: &Path) -> Result<()> {
+    let mut store = SafetensorsStore::from_file(path);
+    let result = module
+        .load_from(&mut store)
+        .map_err(|e| anyhow::anyhow!("{}: cannot load: {e}", path.display()))?;
+    if !result.errors.is_empty() || !result.missing.is_empty() {
+        let first: Vec<String> = result
+            .errors
+            .iter()
+            .map(|e| format!("{e:?}"))
+            .chain(result.missing.iter().map(|(k, _)| format!("missing {k}")))
+            .take(3)
+            .collect();
+        bail!(
+            "{}: does not fit the architecture ({} problems, first: {})",
+            path.display(),
+            result.errors.len() + result.missing.len(),
+            first.join("; ")
+        );
+    }
+    Ok(())
+}
+
+/// Writes the whole model (all encoders and decoders).
+pub fn save_model(model: &TactxModel, config: &ModelConfig, path: &Path) -> Result<()> {
+    save(
+        model,
+        path,
+        &[
+            ("tactx.format", MODEL_FORMAT.to_string()),
+            ("tactx.model", serde_json::to_string(config)?),
+        ],
+    )
+}
+
+/// Reads a whole-model file written by [`save_model`] onto `device`; `expected`, when given,
+/// must be the architecture stored in the file.
+pub fn load_model(
+    path: &Path,
+    expected: Option<&ModelConfig>,
+    device: &Device,
+) -> Result<(TactxModel, ModelConfig)> {
+    let meta = read_metadata(path)?;
+    let format = field(&meta, path, "tactx.format")?;
+    if format != MODEL_FORMAT {
+        bail!(
+            "{}: is a `{format}` file, expected a whole model (`{MODEL_FORMAT}`)",
+            path.display()
+        );
+    }
+    let config = model_config(&meta, path)?;
+    if let Some(e) = expected
+        && e != &config
+    {
+        bail!(
+            "{}: was trained with another architecture than the config asks for",
+            path.display()
+        );
+    }
+    let mut model = config.init(device);
+    load(&mut model, path)?;
+    Ok((model, config))
+}
+
+/// Writes one sensor's encoder with its architecture and input normalization: everything
+/// deployment needs to turn that sensor's observations into latents.
+pub fn save_encoder(
+    model: &TactxModel,
+    kind: SensorKind,
+    config: &ModelConfig,
+    norm: &Normalization,
+    path: &Path,
+) -> Result<()> {
+    save(
+        &model.branch(kind).encoder,
+        path,
+        &[
+            ("tactx.format", ENCODER_FORMAT.to_string()),
+            ("tactx.sensor", kind.name().to_string()),
+            ("tactx.model", serde_json::to_string(config)?),
+            ("tactx.normalization", serde_json::to_string(norm)?),
+        ],
+    )
+}
+
+/// One sensor's trained encoder, loaded on its own.
+#[derive(Debug)]
+pub struct DeployedEncoder {
+    /// The sensor it encodes.
+    pub kind: SensorKind,
+    /// The architecture it belongs to.
+    pub config: ModelConfig,
+    /// The input normalization it was trained with.
+    pub norm: Normalization,
+    /// The network, in inference mode.
+    pub encoder: SensorEncoder,
+    device: Device,
+}
+
+impl DeployedEncoder {
+    /// Loads the encoder file `path` for sensor `kind` onto `device`. A file of another sensor,
+    /// a whole-model file, or weights that do not fit the stored architecture are errors.
+    pub fn load(path: &Path, kind: SensorKind, device: &Device) -> Result<Self> {
+        let meta = read_metadata(path)?;
+        let format = field(&meta, path, "tactx.format")?;
+        if format != ENCODER_FORMAT {
+            bail!(
+                "{}: is a `{format}` file, expected a one-sensor encoder (`{ENCODER_FORMAT}`)",
+                path.display()
+            );
+        }
+        let sensor = field(&meta, path, "tactx.sensor")?;
+        if sensor != kind.name() {
+            bail!(
+                "{}: is the {sensor} encoder; it cannot encode {} observations",
+                path.display(),
+                kind.name()
+            );
+        }
+        let config = model_config(&meta, path)?;
+        let norm: Normalization = serde_json::from_str(field(&meta, path, "tactx.normalization")?)
+            .with_context(|| format!("{}: bad `tactx.normalization`", path.display()))?;
+        let mut encoder = stable_ids(config.init_encoder(kind, device));
+        load(&mut encoder, path)?;
+        Ok(Self {
+            kind,
+            config,
+            norm,
+            encoder: encoder.valid(),
+            device: device.clone(),
+        })
+    }
+
+    /// Posterior means (the deterministic latent used downstream), one row per observation.
+    /// An observation of another sensor is an error.
+    pub fn encode(&self, obs: &[&Observation]) -> Result<Vec<Vec<f32>>> {
+        if let Some(o) = obs.iter().find(|o| o.kind() != self.kind) {
+            bail!(
+                "the {} encoder was given a {} observation",
+                self.kind.name(),
+                o.kind().name()
+            );
+        }
+        if obs.is_empty() {
+            return Ok(Vec::new());
+        }
+        let x = inputs(
+            self.kind,
+            obs,
+            &self.norm,
+            self.config.daimon_resolution,
+            &self.device,
+        );
+        let Posterior { mu, .. } = self.encoder.forward(x);
+        Ok(rows(mu))
+    }
+}
+
+/// A [n, d] tensor as rows.
+pub fn rows(t: Tensor<2>) -> Vec<Vec<f32>> {
+    let [_, d] = t.dims();
+    let v: Vec<f32> = t.into_data().try_to_vec().expect("float tensor");
+    v.chunks(d).map(<[f32]>::to_vec).collect()
+}

@@ -1,0 +1,710 @@
+//! Pairwise joint training (the paper's Section 3, "Pairwise joint training").
+//!
+//! Each step draws one batch from every selected pair dataset, sums their losses and takes
+//! one Adam step, so every encoder sees paired supervision every step.
+//!
+//! This is a custom loop over burn's autodiff and optimizer (`GradientsParams::from_grads`,
+//! `ModuleOptimizer::step`), not burn-train's `Learner`, for three reasons: a `TrainStep`
+//! receives one item and not the epoch, while alpha(t) and beta(t) are functions of the
+//! epoch; the step needs three batches from three datasets of different sizes; and
+//! checkpoints must be safetensors with the normalization beside them and must resume to
+//! the bit-identical result of an uninterrupted run. Every random draw (batch order, the
+//! reparameterization noise) is derived from (seed, epoch, step), so an epoch boundary is a
+//! complete state: model, Adam moments, epoch number.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use burn::optim::decay::WeightDecayConfig;
+use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::prelude::*;
+use rand::SeedableRng;
+use rand::seq::SliceRandom;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use sensor_models::SensorKind;
+use serde::{Deserialize, Serialize};
+
+use super::checkpoint;
+use super::data::{FrameRef, Normalization, TrainData, read_normalization};
+use super::loss::{self, LossConfig, Objective, PairTerms, Weights};
+use super::model::{Posterior, TactxModel};
+use super::{Backend, TrainConfig};
+use crate::dataset::manifest::Split;
+use crate::dataset::pairing::PairDataset;
+
+/// The files of a training run folder.
+#[derive(Debug, Clone)]
+pub struct RunDir(pub PathBuf);
+
+impl RunDir {
+    /// `run.json`: the training config, the dataset it read, the preset's hash.
+    pub fn run_json(&self) -> PathBuf {
+        self.0.join("run.json")
+    }
+    /// `normalization.json`.
+    pub fn normalization(&self) -> PathBuf {
+        self.0.join("normalization.json")
+    }
+    /// `metrics.jsonl`: one line per epoch.
+    pub fn metrics(&self) -> PathBuf {
+        self.0.join("metrics.jsonl")
+    }
+    /// `checkpoints/`.
+    pub fn checkpoints(&self) -> PathBuf {
+        self.0.join("checkpoints")
+    }
+    /// The final whole model.
+    pub fn model(&self) -> PathBuf {
+        self.0.join("model.safetensors")
+    }
+    /// The final encoder of one sensor.
+    pub fn encoder(&self, kind: SensorKind) -> PathBuf {
+        self.0
+            .join("encoders")
+            .join(format!("{}.safetensors", kind.name()))
+    }
+    /// The rerun recording of the losses.
+    pub fn recording(&self) -> PathBuf {
+        self.0.join("train.rrd")
+    }
+}
+
+/// What `run.json` holds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunInfo {
+    /// The training config as run.
+    pub train: TrainConfig,
+    /// Its seed, resolved.
+    pub seed: u64,
+    /// The dataset folder.
+    pub dataset: PathBuf,
+    /// SHA-256 of the preset that generated the dataset.
+    pub dataset_config_sha256: String,
+    /// The backend.
+    pub backend: Backend,
+}
+
+/// One checkpoint's `state.json`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CheckpointState {
+    /// Epochs completed.
+    epochs_done: usize,
+}
+
+/// Averages of every term over an epoch, for one pair dataset or summed over all.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct TermMeans {
+    /// Self-reconstruction (absent for contrastive-only).
+    pub recon_self: Option<f64>,
+    /// Cross-reconstruction (absent for contrastive-only).
+    pub recon_cross: Option<f64>,
+    /// Alignment term (NT-Xent, or the L2 pull).
+    pub align: f64,
+    /// KL term.
+    pub kl: f64,
+    /// Weighted total.
+    pub total: f64,
+    /// Mean positive-pair cosine of the posterior means.
+    pub cosine: f64,
+}
+
+/// One line of `metrics.jsonl`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpochMetrics {
+    /// 0-based epoch.
+    pub epoch: usize,
+    /// The weights of this epoch.
+    pub weights: Weights,
+    /// Training terms per pair dataset (`D_DE`, ...).
+    pub train: std::collections::BTreeMap<String, TermMeans>,
+    /// Validation terms per pair dataset, with z = mu (the inference latent).
+    pub val: std::collections::BTreeMap<String, TermMeans>,
+    /// Sum of the training totals over pair datasets (the optimized objective).
+    pub train_total: f64,
+    /// Sum of the validation totals.
+    pub val_total: f64,
+    /// Steps taken this epoch.
+    pub steps: usize,
+    /// Wall time of the epoch (s).
+    pub seconds: f64,
+}
+
+/// Options of one `tactx train` run.
+#[derive(Debug, Clone)]
+pub struct TrainOptions {
+    /// Continue from the run folder's last checkpoint.
+    pub resume: bool,
+    /// Stop after this many epochs in total (an interruption, for tests); `None` runs them all.
+    pub stop_after: Option<usize>,
+    /// The backend.
+    pub backend: Backend,
+    /// Progress bar and per-epoch lines on the terminal.
+    pub progress: bool,
+}
+
+/// Seeds of the per-(epoch, step, stream) generators.
+fn rng(seed: u64, epoch: usize, step: usize, stream: u64) -> ChaCha8Rng {
+    let mut s = seed ^ 0x7ac7_0000_0000_0000;
+    for v in [epoch as u64, step as u64, stream] {
+        s = sim::splitmix64(s ^ v);
+    }
+    ChaCha8Rng::seed_from_u64(s)
+}
+
+/// The batches of one pair dataset for one epoch: whole shuffled permutations cut into
+/// batches of `b` distinct frames (a permutation's tail shorter than `b` is dropped, and a
+/// new permutation is drawn), `steps` of them.
+fn epoch_batches(
+    frames: &[FrameRef],
+    b: usize,
+    steps: usize,
+    seed: u64,
+    epoch: usize,
+    pair: usize,
+) -> Vec<Vec<FrameRef>> {
+    let mut r = rng(seed, epoch, 0, 1 + pair as u64);
+    let mut out = Vec::with_capacity(steps);
+    let mut perm: Vec<FrameRef> = Vec::new();
+    let mut at = 0;
+    while out.len() < steps {
+        if perm.len() - at < b {
+            perm = frames.to_vec();
+            perm.shuffle(&mut r);
+            at = 0;
+        }
+        out.push(perm[at..at + b].to_vec());
+        at += b;
+    }
+    out
+}
+
+/// Standard normal noise [n, d] from a seeded generator.
+fn noise(r: &mut ChaCha8Rng, n: usize, d: usize, device: &Device) -> Tensor<2> {
+    let v: Vec<f32> = (0..n * d).map(|_| StandardNormal.sample(r)).collect();
+    Tensor::from_data(TensorData::new(v, [n, d]), device)
+}
+
+/// The loss terms of one batch of one pair dataset. `eps` is the reparameterization noise
+/// (z = mu + sigma eps) for the two sensors; `None` decodes the means (z = mu).
+pub fn pair_terms(
+    model: &TactxModel,
+    pair: PairDataset,
+    x: [Tensor<4>; 2],
+    eps: Option<[Tensor<2>; 2]>,
+    loss: &LossConfig,
+) -> PairTerms {
+    let [ki, kj] = pair.sensors();
+    let [xi, xj] = x;
+    let (bi, bj) = (model.branch(ki), model.branch(kj));
+    let pi = bi.encoder.forward(xi.clone());
+    let pj = bj.encoder.forward(xj.clone());
+    let sample = |p: &Posterior, e: Option<Tensor<2>>| match e {
+        Some(e) => p.mu.clone() + p.log_var.clone().mul_scalar(0.5).exp() * e,
+        None => p.mu.clone(),
+    };
+    let (recon_self, recon_cross) = if loss.reconstructs() {
+        let [ei, ej] = match eps {
+            Some([a, b]) => [Some(a), Some(b)],
+            None => [None, None],
+        };
+        let zi = sample(&pi, ei);
+        let zj = sample(&pj, ej);
+        let n = zi.dims()[0];
+        // Each decoder decodes both latents in one batch: [its own; the paired one].
+        let both = Tensor::cat(vec![zi, zj], 0);
+        let gi = bi.decoder.forward(both.clone());
+        let gj = bj.decoder.forward(both);
+        let half = |t: Tensor<4>, k: usize| {
+            let [_, c, h, w] = t.dims();
+            t.slice([k * n..(k + 1) * n, 0..c, 0..h, 0..w])
+        };
+        let self_ = loss::l1(half(gi.clone(), 0), xi.clone()) + loss::l1(half(gj.clone(), 1), xj.clone());
+        let cross = loss::l1(half(gi, 1), xi) + loss::l1(half(gj, 0), xj);
+        (Some(self_), Some(cross))
+    } else {
+        (None, None)
+    };
+    let align = match loss.objective {
+        Objective::L2Align => loss::l2_align(pi.mu.clone(), pj.mu.clone()),
+        _ => loss::nt_xent(pi.mu.clone(), pj.mu.clone(), loss.temperature),
+    };
+    let kl = loss::kl_standard_normal(&pi) + loss::kl_standard_normal(&pj);
+    let cosine = loss::pair_cosine(pi.mu, pj.mu).mean().detach();
+    PairTerms {
+        recon_self,
+        recon_cross,
+        align,
+        kl,
+        cosine,
+    }
+}
+
+/// One pair dataset's share of a training step.
+pub struct StepBatch {
+    /// Which pair dataset.
+    pub pair: PairDataset,
+    /// The two normalized inputs, in the pair dataset's sensor order.
+    pub x: [Tensor<4>; 2],
+    /// Reparameterization noise for the two sensors.
+    pub eps: [Tensor<2>; 2],
+}
+
+/// One optimization step: the summed loss of every pair dataset's batch, one backward pass,
+/// one Adam step. Returns the updated model and each batch's terms.
+pub fn train_step(
+    model: TactxModel,
+    optim: &mut ModuleOptimizer,
+    lr: f64,
+    loss: &LossConfig,
+    w: Weights,
+    batches: Vec<StepBatch>,
+) -> (TactxModel, Vec<PairTerms>) {
+    let terms: Vec<PairTerms> = batches
+        .into_iter()
+        .map(|b| pair_terms(&model, b.pair, b.x, Some(b.eps), loss))
+        .collect();
+    let total = terms
+        .iter()
+        .map(|t| t.total(w))
+        .reduce(|a, b| a + b)
+        .expect("at least one pair dataset");
+    let grads = GradientsParams::from_grads(total.backward(), &model);
+    (optim.step(lr, model, grads), terms)
+}
+
+/// The optimizer of the paper: Adam (torch's epsilon 1e-8) with L2 weight decay.
+pub fn optimizer(cfg: &TrainConfig) -> ModuleOptimizer {
+    AdamConfig::new()
+        .with_epsilon(1e-8)
+        .with_weight_decay(Some(WeightDecayConfig::new(cfg.weight_decay as f32)))
+        .init()
+}
+
+fn scalar(t: &Tensor<1>) -> f64 {
+    t.clone().into_scalar::<f32>() as f64
+}
+
+#[derive(Default)]
+struct Acc {
+    n: f64,
+    recon_self: f64,
+    recon_cross: f64,
+    align: f64,
+    kl: f64,
+    total: f64,
+    cosine: f64,
+    recon: bool,
+}
+
+impl Acc {
+    fn add(&mut self, t: &PairTerms, w: Weights, weight: f64) {
+        self.n += weight;
+        if let (Some(s), Some(c)) = (&t.recon_self, &t.recon_cross) {
+            self.recon = true;
+            self.recon_self += weight * scalar(s);
+            self.recon_cross += weight * scalar(c);
+        }
+        self.align += weight * scalar(&t.align);
+        self.kl += weight * scalar(&t.kl);
+        self.total += weight * scalar(&t.total(w));
+        self.cosine += weight * scalar(&t.cosine);
+    }
+    fn means(&self) -> TermMeans {
+        let n = self.n.max(1e-300);
+        TermMeans {
+            recon_self: self.recon.then(|| self.recon_self / n),
+            recon_cross: self.recon.then(|| self.recon_cross / n),
+            align: self.align / n,
+            kl: self.kl / n,
+            total: self.total / n,
+            cosine: self.cosine / n,
+        }
+    }
+}
+
+/// Validation terms of every selected pair dataset with z = mu, in batches of `b`.
+pub fn validate(
+    model: &TactxModel,
+    data: &TrainData,
+    norm: &Normalization,
+    loss: &LossConfig,
+    w: Weights,
+    b: usize,
+    split: Split,
+    device: &Device,
+) -> std::collections::BTreeMap<String, TermMeans> {
+    let mut out = std::collections::BTreeMap::new();
+    for p in &data.pairs {
+        let frames = p.split(split);
+        let mut acc = Acc::default();
+        for chunk in frames.chunks(b.min(frames.len())) {
+            if chunk.len() < 2 {
+                continue;
+            }
+            let x = data.batch(p.pair, chunk, norm, device);
+            let t = pair_terms(model, p.pair, x, None, loss);
+            acc.add(&t, w, chunk.len() as f64);
+        }
+        out.insert(p.pair.name().to_string(), acc.means());
+    }
+    out
+}
+
+fn write_json<T: Serialize>(path: &Path, v: &T) -> Result<()> {
+    let text = serde_json::to_string_pretty(v)?;
+    crate::dataset::shard::write_atomic(path, text.as_bytes())
+        .with_context(|| format!("{}: cannot write", path.display()))
+}
+
+fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    let de = &mut serde_json::Deserializer::from_str(&text);
+    serde_path_to_error::deserialize(de)
+        .map_err(|e| anyhow::anyhow!("{}: field `{}`: {}", path.display(), e.path(), e.inner()))
+}
+
+fn checkpoint_dir(run: &RunDir, epochs_done: usize) -> PathBuf {
+    run.checkpoints().join(format!("epoch-{epochs_done:04}"))
+}
+
+/// The latest complete checkpoint: the `epoch-NNNN` folder with the most epochs whose
+/// `state.json` (written last) exists.
+fn last_checkpoint(run: &RunDir) -> Result<Option<(PathBuf, usize)>> {
+    let dir = run.checkpoints();
+    if !dir.exists() {
+        return Ok(None);
+    }
+    let mut best = None;
+    for e in std::fs::read_dir(&dir).with_context(|| format!("{}: cannot list", dir.display()))? {
+        let p = e?.path();
+        let Some(n) = p
+            .file_name()
+            .and_then(|n| n.to_str())
+            .and_then(|n| n.strip_prefix("epoch-"))
+            .and_then(|n| n.parse::<usize>().ok())
+        else {
+            continue;
+        };
+        if p.join("state.json").exists() && best.as_ref().is_none_or(|(_, b)| n > *b) {
+            best = Some((p, n));
+        }
+    }
+    Ok(best)
+}
+
+fn save_checkpoint(
+    run: &RunDir,
+    model: &TactxModel,
+    optim: &ModuleOptimizer,
+    cfg: &TrainConfig,
+    epochs_done: usize,
+) -> Result<()> {
+    let dir = checkpoint_dir(run, epochs_done);
+    std::fs::create_dir_all(&dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+    checkpoint::save_model(model, &cfg.model, &dir.join("model.safetensors"))?;
+    let opt = dir.join("optimizer.bpk");
+    optim
+        .save(&opt)
+        .map_err(|e| anyhow::anyhow!("{}: cannot write: {e:?}", opt.display()))?;
+    write_json(&dir.join("state.json"), &CheckpointState { epochs_done })?;
+    // Older checkpoints beyond `keep_checkpoints`.
+    let mut all: Vec<usize> = std::fs::read_dir(run.checkpoints())?
+        .filter_map(|e| e.ok())
+        .filter_map(|e| {
+            e.file_name()
+                .to_str()
+                .and_then(|n| n.strip_prefix("epoch-"))
+                .and_then(|n| n.parse().ok())
+        })
+        .collect();
+    all.sort_unstable();
+    let drop = all.len().saturating_sub(cfg.keep_checkpoints);
+    for n in &all[..drop] {
+        let _ = std::fs::remove_dir_all(checkpoint_dir(run, *n));
+    }
+    Ok(())
+}
+
+/// The outcome of a training run.
+#[derive(Debug, Clone)]
+pub struct TrainSummary {
+    /// Every epoch's metrics, from the first (including epochs of a resumed run's earlier
+    /// part).
+    pub epochs: Vec<EpochMetrics>,
+    /// Whether all configured epochs are done (false after `stop_after`).
+    pub finished: bool,
+}
+
+/// An untrained model of the config's architecture and seed, its parameters initialized
+/// from the seed.
+pub fn initial_model(cfg: &TrainConfig, seed: u64, device: &Device) -> TactxModel {
+    device.seed(seed);
+    cfg.model.init(device)
+}
+
+/// Trains on the dataset in `dataset_dir` into `out` (see [`RunDir`]).
+pub fn train(
+    cfg: &TrainConfig,
+    seed: u64,
+    dataset_dir: &Path,
+    out: &Path,
+    opts: &TrainOptions,
+) -> Result<TrainSummary> {
+    cfg.validate()?;
+    let run = RunDir(out.to_path_buf());
+    let data = TrainData::open(dataset_dir, &cfg.pairs, cfg.model.daimon_resolution)?;
+    let info = RunInfo {
+        train: cfg.clone(),
+        seed,
+        dataset: dataset_dir.to_path_buf(),
+        dataset_config_sha256: data.dataset.manifest.config_sha256.clone(),
+        backend: opts.backend,
+    };
+    let resumed = run.run_json().exists();
+    if resumed {
+        if !opts.resume {
+            bail!(
+                "{}: already holds a training run; pass --resume to continue it or choose \
+                 another --out",
+                out.display()
+            );
+        }
+        let old: RunInfo = read_json(&run.run_json())?;
+        if old.train != info.train || old.seed != info.seed {
+            bail!(
+                "{}: was started with another training config or seed; it cannot be resumed \
+                 with this one",
+                run.run_json().display()
+            );
+        }
+        if old.dataset_config_sha256 != info.dataset_config_sha256 {
+            bail!(
+                "{}: was trained on a dataset of another preset than {}",
+                out.display(),
+                dataset_dir.display()
+            );
+        }
+    } else {
+        std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
+        write_json(&run.run_json(), &info)?;
+    }
+
+    let device = opts.backend.device()?;
+    let ad = device.clone().autodiff();
+    let norm = if resumed && run.normalization().exists() {
+        read_normalization(&run.normalization())?
+    } else {
+        let n = data.normalization(cfg.norm_frames);
+        write_json(&run.normalization(), &n)?;
+        n
+    };
+
+    let mut optim = optimizer(cfg);
+    let mut model = initial_model(cfg, seed, &ad);
+    let mut history: Vec<EpochMetrics> = Vec::new();
+    let mut start = 0;
+    if resumed && let Some((dir, done)) = last_checkpoint(&run)? {
+        let (m, _) = checkpoint::load_model(&dir.join("model.safetensors"), Some(&cfg.model), &ad)?;
+        model = m;
+        let opt = dir.join("optimizer.bpk");
+        optim = optim
+            .load(&opt)
+            .map_err(|e| anyhow::anyhow!("{}: cannot read: {e:?}", opt.display()))?;
+        start = done;
+        if run.metrics().exists() {
+            let text = std::fs::read_to_string(run.metrics())?;
+            for (k, line) in text.lines().enumerate() {
+                let m: EpochMetrics = serde_json::from_str(line).with_context(|| {
+                    format!("{}: line {}", run.metrics().display(), k + 1)
+                })?;
+                if m.epoch < done {
+                    history.push(m);
+                }
+            }
+        }
+    }
+    // metrics.jsonl holds exactly the epochs of the model being continued.
+    {
+        let mut text = String::new();
+        for m in &history {
+            text.push_str(&serde_json::to_string(m)?);
+            text.push('\n');
+        }
+        crate::dataset::shard::write_atomic(&run.metrics(), text.as_bytes())?;
+    }
+
+    let b = cfg.batch_size;
+    let sizes: Vec<usize> = data.pairs.iter().map(|p| b.min(p.train.len())).collect();
+    let steps = data
+        .pairs
+        .iter()
+        .zip(&sizes)
+        .map(|(p, &bp)| p.train.len() / bp)
+        .max()
+        .unwrap_or(1);
+    let end = opts.stop_after.unwrap_or(cfg.epochs).min(cfg.epochs);
+    let bar = if opts.progress {
+        let bar = indicatif::ProgressBar::new(((cfg.epochs) * steps) as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:30}] epoch {msg} ({pos}/{len} steps, eta {eta})",
+            )
+            .expect("valid template")
+            .progress_chars("=> "),
+        );
+        bar.set_position((start * steps) as u64);
+        bar
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let mut metrics_file = std::fs::OpenOptions::new()
+        .append(true)
+        .open(run.metrics())
+        .with_context(|| format!("{}: cannot open", run.metrics().display()))?;
+    let d = cfg.model.latent_dim;
+    for epoch in start..end {
+        let t0 = Instant::now();
+        bar.set_message(format!("{}/{}", epoch + 1, cfg.epochs));
+        let w = cfg.loss.weights(epoch);
+        let plans: Vec<Vec<Vec<FrameRef>>> = data
+            .pairs
+            .iter()
+            .enumerate()
+            .map(|(k, p)| epoch_batches(&p.train, sizes[k], steps, seed, epoch, k))
+            .collect();
+        let mut accs: Vec<Acc> = data.pairs.iter().map(|_| Acc::default()).collect();
+        for step in 0..steps {
+            let mut r = rng(seed, epoch, step + 1, 0);
+            let batches: Vec<StepBatch> = data
+                .pairs
+                .iter()
+                .enumerate()
+                .map(|(k, p)| StepBatch {
+                    pair: p.pair,
+                    x: data.batch(p.pair, &plans[k][step], &norm, &ad),
+                    eps: [
+                        noise(&mut r, sizes[k], d, &ad),
+                        noise(&mut r, sizes[k], d, &ad),
+                    ],
+                })
+                .collect();
+            let terms;
+            (model, terms) = train_step(model, &mut optim, cfg.learning_rate, &cfg.loss, w, batches);
+            for (k, t) in terms.iter().enumerate() {
+                accs[k].add(t, w, 1.0);
+            }
+            bar.inc(1);
+        }
+        let train: std::collections::BTreeMap<String, TermMeans> = data
+            .pairs
+            .iter()
+            .zip(&accs)
+            .map(|(p, a)| (p.pair.name().to_string(), a.means()))
+            .collect();
+        let val = validate(&model.valid(), &data, &norm, &cfg.loss, w, b, Split::Val, &device);
+        let m = EpochMetrics {
+            epoch,
+            weights: w,
+            train_total: train.values().map(|t| t.total).sum(),
+            val_total: val.values().map(|t| t.total).sum(),
+            train,
+            val,
+            steps,
+            seconds: t0.elapsed().as_secs_f64(),
+        };
+        writeln!(metrics_file, "{}", serde_json::to_string(&m)?)?;
+        metrics_file.flush()?;
+        if opts.progress {
+            bar.println(epoch_line(&m));
+        }
+        history.push(m);
+        let done = epoch + 1;
+        if done % cfg.checkpoint_every == 0 || done == cfg.epochs || done == end {
+            save_checkpoint(&run, &model, &optim, cfg, done)?;
+        }
+    }
+    bar.finish_and_clear();
+    let finished = end == cfg.epochs;
+    if finished {
+        checkpoint::save_model(&model, &cfg.model, &run.model())?;
+        for kind in SensorKind::ALL {
+            checkpoint::save_encoder(&model, kind, &cfg.model, &norm, &run.encoder(kind))?;
+        }
+        #[cfg(feature = "rerun")]
+        record_losses(&history, &run.recording())?;
+    }
+    Ok(TrainSummary {
+        epochs: history,
+        finished,
+    })
+}
+
+/// One terminal line per epoch: every term, train and val.
+pub fn epoch_line(m: &EpochMetrics) -> String {
+    let fmt = |t: &TermMeans| {
+        let r = match (t.recon_self, t.recon_cross) {
+            (Some(s), Some(c)) => format!("self {s:.4} cross {c:.4} "),
+            _ => String::new(),
+        };
+        format!(
+            "{r}align {:.4} kl {:.3} total {:.4} cos {:.3}",
+            t.align, t.kl, t.total, t.cosine
+        )
+    };
+    let mut s = format!(
+        "epoch {:>4}  alpha {:.3} beta {:.3}  train {:.4}  val {:.4}  ({:.1} s)",
+        m.epoch + 1,
+        m.weights.align,
+        m.weights.kl,
+        m.train_total,
+        m.val_total,
+        m.seconds
+    );
+    for (name, t) in &m.train {
+        s.push_str(&format!("\n  {name} train: {}", fmt(t)));
+        if let Some(v) = m.val.get(name) {
+            s.push_str(&format!("\n  {name} val:   {}", fmt(v)));
+        }
+    }
+    s
+}
+
+/// The losses as rerun scalar plots, on an `epoch` timeline.
+#[cfg(feature = "rerun")]
+pub fn record_losses(history: &[EpochMetrics], path: &Path) -> Result<()> {
+    let (rec, tmp) = crate::recording::create("tactx_train", path)?;
+    for m in history {
+        rec.set_time_sequence("epoch", m.epoch as i64);
+        rec.log("loss/train/total", &rerun::Scalars::single(m.train_total))?;
+        rec.log("loss/val/total", &rerun::Scalars::single(m.val_total))?;
+        rec.log("weights/alpha", &rerun::Scalars::single(m.weights.align))?;
+        rec.log("weights/beta", &rerun::Scalars::single(m.weights.kl))?;
+        for (split, map) in [("train", &m.train), ("val", &m.val)] {
+            for (pair, t) in map {
+                let mut terms = vec![
+                    ("align", t.align),
+                    ("kl", t.kl),
+                    ("total", t.total),
+                    ("cosine", t.cosine),
+                ];
+                if let (Some(s), Some(c)) = (t.recon_self, t.recon_cross) {
+                    terms.push(("recon_self", s));
+                    terms.push(("recon_cross", c));
+                }
+                for (name, v) in terms {
+                    rec.log(
+                        format!("loss/{split}/{pair}/{name}"),
+                        &rerun::Scalars::single(v),
+                    )?;
+                }
+            }
+        }
+    }
+    crate::recording::finish(rec, &tmp, path)
+}

@@ -1,0 +1,335 @@
+//! `tactx train` and `tactx encode` end to end at tiny scale: the losses fall and paired
+//! latents align beyond an untrained model's, an interrupted run resumes to the identical
+//! result, encoders load one sensor at a time and refuse the wrong sensor, and the encoded
+//! latents are readable from Python.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+use burn::module::Module;
+use sensor_models::SensorKind;
+use tactx::dataset::manifest::Split;
+use tactx::train::checkpoint::DeployedEncoder;
+use tactx::train::data::TrainData;
+use tactx::train::trainer::{self, RunDir, TrainOptions};
+use tactx::train::{Backend, TrainConfig};
+
+const DATA_PRESET: &str = "seed = 11\n[protocol]\nframe_rate = 30.0\n[grasp]\nepisodes_per_indentor = 1\n[dataset]\ntrajectories_per_config = 4\nval_fraction = 0.4\nindentors = [\"small_ball\", \"square\", \"cylinder\"]\n";
+
+/// A network of the paper's structure small enough for a debug-build test.
+const TRAIN: &str = r#"
+[train]
+epochs = 12
+batch_size = 16
+learning_rate = 1e-3
+checkpoint_every = 2
+keep_checkpoints = 2
+
+[train.loss]
+beta_warmup_epochs = 2
+alpha_warmup_epochs = 2
+temperature = 0.1
+
+[train.model]
+feature_dim = 64
+daimon_resolution = 28
+daimon_stem = 8
+daimon_widths = [8, 16]
+daimon_blocks = [1, 1]
+daimon_decoder = [16, 8]
+eflesh_hidden = [16, 32]
+flexitac_widths = [8, 16]
+"#;
+
+fn exe() -> &'static str {
+    env!("CARGO_BIN_EXE_tactx")
+}
+
+fn ok(out: &Output) -> String {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).to_string()
+}
+
+fn err_line(out: &Output) -> String {
+    assert!(!out.status.success());
+    let e = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(!e.contains("panicked"), "{e}");
+    e.lines()
+        .find(|l| l.starts_with("error"))
+        .unwrap_or_else(|| panic!("no error line: {e}"))
+        .to_string()
+}
+
+/// One tiny dataset shared by the tests of this file (generated once).
+fn dataset() -> &'static Path {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let dir = std::env::temp_dir().join(format!("tactx-train-test-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let cfg = dir.join("data.toml");
+        std::fs::write(&cfg, DATA_PRESET).unwrap();
+        let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+        let out = dir.join("data");
+        ok(&Command::new(exe())
+            .args(["generate", "--config", cfg.to_str().unwrap()])
+            .args(["--out", out.to_str().unwrap()])
+            .args(["--assets", assets.to_str().unwrap()])
+            .output()
+            .unwrap());
+        out
+    })
+}
+
+fn config(epochs: usize) -> TrainConfig {
+    let exp: toml::Value = toml::from_str(TRAIN).unwrap();
+    let mut cfg: TrainConfig = exp["train"].clone().try_into().unwrap();
+    cfg.epochs = epochs;
+    cfg
+}
+
+fn opts() -> TrainOptions {
+    TrainOptions {
+        resume: false,
+        stop_after: None,
+        backend: Backend::Flex,
+        progress: false,
+    }
+}
+
+#[test]
+fn training_lowers_the_losses_and_aligns_pairs_beyond_an_untrained_model() {
+    let cfg = config(12);
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("run");
+    let s = trainer::train(&cfg, 42, dataset(), &run, &opts()).unwrap();
+    assert!(s.finished);
+    assert_eq!(s.epochs.len(), 12);
+    let (first, last) = (&s.epochs[0], s.epochs.last().unwrap());
+    for m in &s.epochs {
+        assert!(m.train_total.is_finite() && m.val_total.is_finite());
+    }
+    for (pair, t0) in &first.train {
+        let t1 = &last.train[pair];
+        assert!(
+            t1.recon_self.unwrap() < 0.9 * t0.recon_self.unwrap(),
+            "{pair}: self-reconstruction {:?} -> {:?}",
+            t0.recon_self,
+            t1.recon_self
+        );
+        assert!(
+            t1.recon_cross.unwrap() < t0.recon_cross.unwrap(),
+            "{pair}: cross-reconstruction {:?} -> {:?}",
+            t0.recon_cross,
+            t1.recon_cross
+        );
+        // NT-Xent is weighted from epoch 1 on; it must have fallen since.
+        assert!(
+            t1.align < s.epochs[1].train[pair].align,
+            "{pair}: alignment {} -> {}",
+            s.epochs[1].train[pair].align,
+            t1.align
+        );
+    }
+
+    // Positive-pair cosine on the validation split against the untrained model of the same
+    // seed, both with z = mu.
+    let device = Backend::Flex.device().unwrap();
+    let data = TrainData::open(dataset(), &cfg.pairs, cfg.model.daimon_resolution).unwrap();
+    let norm = tactx::train::data::read_normalization(&RunDir(run.clone()).normalization()).unwrap();
+    let w = cfg.loss.weights(0);
+    let untrained = trainer::initial_model(&cfg, 42, &device.clone().autodiff()).valid();
+    let before = trainer::validate(&untrained, &data, &norm, &cfg.loss, w, 16, Split::Val, &device);
+    let after = &last.val;
+    for (pair, b) in &before {
+        let a = &after[pair];
+        assert!(
+            a.cosine > b.cosine + 0.1,
+            "{pair}: val positive-pair cosine untrained {} trained {}",
+            b.cosine,
+            a.cosine
+        );
+    }
+
+    // Each encoder loads on its own and encodes; the wrong sensor and a whole-model file
+    // are refused with a message.
+    let rd = RunDir(run.clone());
+    for kind in SensorKind::ALL {
+        let enc = DeployedEncoder::load(&rd.encoder(kind), kind, &device).unwrap();
+        assert_eq!(enc.kind, kind);
+        let pair = data.pairs.iter().find(|p| p.pair.sensors().contains(&kind)).unwrap();
+        let obs: Vec<_> = pair.val[..3]
+            .iter()
+            .map(|f| data.observation(kind, pair.pair, *f))
+            .collect();
+        let refs: Vec<_> = obs.iter().collect();
+        let z = enc.encode(&refs).unwrap();
+        assert_eq!((z.len(), z[0].len()), (3, 16));
+        assert!(z.iter().flatten().all(|v| v.is_finite()));
+        let other = SensorKind::ALL.into_iter().find(|k| *k != kind).unwrap();
+        let e = DeployedEncoder::load(&rd.encoder(kind), other, &device).unwrap_err();
+        assert!(
+            format!("{e:#}").contains(&format!("is the {} encoder", kind.name())),
+            "{e:#}"
+        );
+        let wrong: Vec<_> = pair.val[..1]
+            .iter()
+            .map(|f| {
+                let [a, b] = data.observations(pair.pair, *f);
+                if a.kind() == kind { b } else { a }
+            })
+            .collect();
+        assert!(enc.encode(&wrong.iter().collect::<Vec<_>>()).is_err());
+    }
+    let e = DeployedEncoder::load(&rd.model(), SensorKind::Daimon, &device).unwrap_err();
+    assert!(format!("{e:#}").contains("expected a one-sensor encoder"), "{e:#}");
+    assert!(rd.metrics().exists());
+    #[cfg(feature = "rerun")]
+    assert!(rd.recording().exists());
+}
+
+#[test]
+fn an_interrupted_run_resumes_to_the_uninterrupted_result() {
+    let cfg = config(4);
+    let tmp = tempfile::tempdir().unwrap();
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    let full = trainer::train(&cfg, 42, dataset(), &a, &opts()).unwrap();
+    let cut = trainer::train(
+        &cfg,
+        42,
+        dataset(),
+        &b,
+        &TrainOptions {
+            stop_after: Some(2),
+            ..opts()
+        },
+    )
+    .unwrap();
+    assert!(!cut.finished);
+    assert_eq!(cut.epochs.len(), 2);
+    // Without --resume the folder is refused.
+    let e = trainer::train(&cfg, 42, dataset(), &b, &opts()).unwrap_err();
+    assert!(format!("{e:#}").contains("--resume"), "{e:#}");
+    // Another seed cannot continue it.
+    let e = trainer::train(
+        &cfg,
+        43,
+        dataset(),
+        &b,
+        &TrainOptions {
+            resume: true,
+            ..opts()
+        },
+    )
+    .unwrap_err();
+    assert!(format!("{e:#}").contains("another training config or seed"), "{e:#}");
+    let resumed = trainer::train(
+        &cfg,
+        42,
+        dataset(),
+        &b,
+        &TrainOptions {
+            resume: true,
+            ..opts()
+        },
+    )
+    .unwrap();
+    assert!(resumed.finished);
+    let strip = |v: &[trainer::EpochMetrics]| -> Vec<trainer::EpochMetrics> {
+        v.iter()
+            .cloned()
+            .map(|mut m| {
+                m.seconds = 0.0;
+                m
+            })
+            .collect()
+    };
+    assert_eq!(strip(&full.epochs), strip(&resumed.epochs));
+    let (ra, rb) = (RunDir(a), RunDir(b));
+    assert_eq!(
+        std::fs::read(ra.model()).unwrap(),
+        std::fs::read(rb.model()).unwrap(),
+        "the resumed model must be bit-identical"
+    );
+}
+
+#[test]
+fn train_and_encode_from_the_command_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    let preset = tmp.path().join("tiny.toml");
+    std::fs::write(&preset, format!("seed = 42\n[grasp]\nepisodes_per_indentor = 1\n{TRAIN}")).unwrap();
+    let run = tmp.path().join("run");
+    let train = |extra: &[&str]| {
+        Command::new(exe())
+            .args(["train", "--config", preset.to_str().unwrap()])
+            .args(["--dataset", dataset().to_str().unwrap()])
+            .args(["--out", run.to_str().unwrap(), "--epochs", "2"])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let out = ok(&train(&["--objective", "l2_align"]));
+    assert!(out.contains("trained 2 epochs (l2_align)"), "{out}");
+    let lines = std::fs::read_to_string(run.join("metrics.jsonl")).unwrap();
+    assert_eq!(lines.lines().count(), 2);
+    let e = err_line(&train(&[]));
+    assert!(e.contains("--resume"), "{e}");
+    let e = err_line(&train(&["--pairs", "D_XY"]));
+    assert!(e.contains("unknown pair dataset"), "{e}");
+
+    // A preset without [train].
+    let bare = tmp.path().join("bare.toml");
+    std::fs::write(&bare, "seed = 1\n[grasp]\nepisodes_per_indentor = 1\n").unwrap();
+    let e = err_line(
+        &Command::new(exe())
+            .args(["train", "--config", bare.to_str().unwrap()])
+            .args(["--dataset", dataset().to_str().unwrap(), "--out", "unused"])
+            .output()
+            .unwrap(),
+    );
+    assert!(e.contains("section [train] is missing"), "{e}");
+    // A bad field names itself.
+    std::fs::write(&bare, format!("seed = 1\n[grasp]\nepisodes_per_indentor = 1\n{}", TRAIN.replace("daimon_resolution = 28", "daimon_resolution = 30"))).unwrap();
+    let e = err_line(
+        &Command::new(exe())
+            .args(["train", "--config", bare.to_str().unwrap()])
+            .args(["--dataset", dataset().to_str().unwrap(), "--out", "unused"])
+            .output()
+            .unwrap(),
+    );
+    assert!(e.contains("daimon_resolution"), "{e}");
+
+    let latents = tmp.path().join("latents.safetensors");
+    let out = ok(&Command::new(exe())
+        .args(["encode", "--checkpoint", run.to_str().unwrap()])
+        .args(["--dataset", dataset().to_str().unwrap()])
+        .args(["--out", latents.to_str().unwrap()])
+        .output()
+        .unwrap());
+    assert!(out.contains("encoded"), "{out}");
+    let ds = tactx::dataset::manifest::Dataset::open(dataset()).unwrap();
+    let rows: usize = ds.manifest.trajectories.iter().map(|t| 2 * t.time.len()).sum();
+    let script = format!(
+        "import json\nfrom safetensors import safe_open\nfrom safetensors.numpy import load_file\n\
+         t = load_file({p:?})\nmeta = safe_open({p:?}, 'np').metadata()\n\
+         assert t['mu'].shape == ({rows}, 16), t['mu'].shape\n\
+         for k in ['sensor', 'side', 'pair', 'trajectory', 'frame', 'object', 'split', 'contact']:\n    assert t[k].shape == ({rows},), k\n\
+         assert set(t['sensor'].tolist()) == {{0, 1, 2}}\n\
+         assert json.loads(meta['tactx.codes'])['sensor'] == ['daimon', 'eflesh', 'flexitac']\n\
+         names = json.loads(meta['tactx.objects'])\n\
+         assert 'small_ball' in names, names\n\
+         print('ok', t['mu'].shape)\n",
+        p = latents.to_str().unwrap()
+    );
+    let py = Command::new("python3").args(["-c", &script]).output().unwrap();
+    assert!(
+        py.status.success(),
+        "{}",
+        String::from_utf8_lossy(&py.stderr)
+    );
+}
