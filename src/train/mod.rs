@@ -60,7 +60,7 @@ pub struct TrainConfig {
     #[serde(default)]
     pub loss: LossConfig,
     /// The networks (defaults: the paper's).
-    #[serde(default = "ModelConfig::new")]
+    #[serde(default)]
     pub model: ModelConfig,
 }
 

@@ -15,41 +15,56 @@ use burn::tensor::activation::relu;
 use sensor_models::SensorKind;
 use sensor_models::observation::{EFLESH_CHANNELS, FLEXITAC_COLS, FLEXITAC_ROWS};
 
-/// Shapes of every network. `paper` is the paper's architecture exactly; smaller presets keep
-/// the structure and shrink the knobs named here.
-#[derive(Config, Debug, PartialEq)]
+/// Shapes of every network. The defaults are the paper's architecture exactly; smaller
+/// presets keep the structure and shrink the knobs named here.
+///
+/// A plain serde struct that implements burn's [`burn::config::Config`] (JSON save/load)
+/// rather than `#[derive(Config)]`: the derive's deserializer neither fills a default for a
+/// field a TOML preset leaves out nor rejects a misspelled one, and presets need both.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct ModelConfig {
-    /// Shared latent dimension d.
-    #[config(default = 16)]
+    /// Shared latent dimension d (paper: 16).
     pub latent_dim: usize,
-    /// Width of every backbone's output feature and of the projection head's hidden layer.
-    #[config(default = 512)]
+    /// Width of every backbone's output feature and of the projection head's hidden layer
+    /// (paper: 512).
     pub feature_dim: usize,
     /// Side of the Daimon input (px): the 224 x 224 frames are area-averaged by an integer
-    /// factor to this size (224: none).
-    #[config(default = 224)]
+    /// factor to this size (paper: 224, none).
     pub daimon_resolution: usize,
     /// Daimon ResNet stem channels (ResNet-18: 64).
-    #[config(default = 64)]
     pub daimon_stem: usize,
     /// Daimon ResNet stage widths (ResNet-18: 64, 128, 256, 512); a last width other than
     /// `feature_dim` is followed by a linear map to it.
-    #[config(default = "vec![64, 128, 256, 512]")]
     pub daimon_widths: Vec<usize>,
     /// Basic blocks per stage (ResNet-18: 2 each).
-    #[config(default = "vec![2, 2, 2, 2]")]
     pub daimon_blocks: Vec<usize>,
     /// Channels of the Daimon decoder's transposed-convolution stages, each doubling the
-    /// resolution; the first stage starts at `daimon_resolution / 2^len`.
-    #[config(default = "vec![256, 128, 64, 32, 16]")]
+    /// resolution; the first stage starts at `daimon_resolution / 2^len` (paper preset: 7).
     pub daimon_decoder: Vec<usize>,
     /// eFlesh MLP hidden widths (paper: 64, 128, 256), then `feature_dim`.
-    #[config(default = "vec![64, 128, 256]")]
     pub eflesh_hidden: Vec<usize>,
     /// FlexiTac residual CNN stage widths; stages after the first halve the resolution.
-    #[config(default = "vec![32, 64, 128]")]
     pub flexitac_widths: Vec<usize>,
 }
+
+impl Default for ModelConfig {
+    fn default() -> Self {
+        Self {
+            latent_dim: 16,
+            feature_dim: 512,
+            daimon_resolution: 224,
+            daimon_stem: 64,
+            daimon_widths: vec![64, 128, 256, 512],
+            daimon_blocks: vec![2, 2, 2, 2],
+            daimon_decoder: vec![256, 128, 64, 32, 16],
+            eflesh_hidden: vec![64, 128, 256],
+            flexitac_widths: vec![32, 64, 128],
+        }
+    }
+}
+
+impl burn::config::Config for ModelConfig {}
 
 impl ModelConfig {
     /// Checks the shapes; the message names the field.
