@@ -42,6 +42,13 @@ fn save<M: ModuleSnapshot>(
         .save_into(&mut store)
         .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", path.display()))?;
     std::fs::rename(&tmp, path).with_context(|| format!("{}: cannot write", path.display()))?;
+    // The store creates its file owner-only; a model file is as readable as any other output.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(path, std::fs::Permissions::from_mode(0o644))
+            .with_context(|| format!("{}: cannot set permissions", path.display()))?;
+    }
     Ok(())
 }
 
