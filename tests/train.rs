@@ -147,8 +147,7 @@ fn training_lowers_the_losses_and_aligns_pairs_beyond_an_untrained_model() {
     let w = cfg.loss.weights(0);
     let untrained = trainer::initial_model(&cfg, 42, &device.clone().autodiff()).valid();
     let (trained, _) =
-        tactx::train::checkpoint::load_model(&RunDir(run.clone()).model(), None, &device)
-            .unwrap();
+        tactx::train::checkpoint::load_model(&RunDir(run.clone()).model(), None, &device).unwrap();
     let cos = |m, split| {
         trainer::validate(m, &data, &norm, &cfg.loss, w, 16, split, &device)
             .into_iter()
@@ -159,14 +158,23 @@ fn training_lowers_the_losses_and_aligns_pairs_beyond_an_untrained_model() {
     let (va0, va1) = (cos(&untrained, Split::Val), cos(&trained, Split::Val));
     eprintln!("positive-pair cosine, train {tr0:?} -> {tr1:?}; val {va0:?} -> {va1:?}");
     for ((pair, b), (_, a)) in tr0.iter().zip(&tr1) {
-        assert!(a > &(b + 0.2), "{pair}: train cosine untrained {b} trained {a}");
+        assert!(
+            a > &(b + 0.2),
+            "{pair}: train cosine untrained {b} trained {a}"
+        );
     }
     let mean = |v: &[(String, f64)]| v.iter().map(|x| x.1).sum::<f64>() / v.len() as f64;
     assert!(
         mean(&va1) > mean(&va0) + 0.1,
         "val cosine untrained {va0:?} trained {va1:?}"
     );
-    assert_eq!(va1, last.val.iter().map(|(k, t)| (k.clone(), t.cosine)).collect::<Vec<_>>());
+    assert_eq!(
+        va1,
+        last.val
+            .iter()
+            .map(|(k, t)| (k.clone(), t.cosine))
+            .collect::<Vec<_>>()
+    );
 
     // Each encoder loads on its own and encodes; the wrong sensor and a whole-model file
     // are refused with a message.
@@ -174,7 +182,11 @@ fn training_lowers_the_losses_and_aligns_pairs_beyond_an_untrained_model() {
     for kind in SensorKind::ALL {
         let enc = DeployedEncoder::load(&rd.encoder(kind), kind, &device).unwrap();
         assert_eq!(enc.kind, kind);
-        let pair = data.pairs.iter().find(|p| p.pair.sensors().contains(&kind)).unwrap();
+        let pair = data
+            .pairs
+            .iter()
+            .find(|p| p.pair.sensors().contains(&kind))
+            .unwrap();
         let obs: Vec<_> = pair.val[..3]
             .iter()
             .map(|f| data.observation(kind, pair.pair, *f))
@@ -199,7 +211,24 @@ fn training_lowers_the_losses_and_aligns_pairs_beyond_an_untrained_model() {
         assert!(enc.encode(&wrong.iter().collect::<Vec<_>>()).is_err());
     }
     let e = DeployedEncoder::load(&rd.model(), SensorKind::Daimon, &device).unwrap_err();
-    assert!(format!("{e:#}").contains("expected a one-sensor encoder"), "{e:#}");
+    assert!(
+        format!("{e:#}").contains("expected a one-sensor encoder"),
+        "{e:#}"
+    );
+    // Another architecture: refused by its config, and weights that do not fit the config
+    // they claim are refused by the loader, not a panic.
+    let mut other = cfg.model.clone();
+    other.daimon_widths = vec![8, 32];
+    let e = tactx::train::checkpoint::load_model(&rd.model(), Some(&other), &device).unwrap_err();
+    assert!(format!("{e:#}").contains("another architecture"), "{e:#}");
+    let forged = tmp.path().join("forged.safetensors");
+    tactx::train::checkpoint::save_encoder(&trained, SensorKind::Daimon, &other, &norm, &forged)
+        .unwrap();
+    let e = DeployedEncoder::load(&forged, SensorKind::Daimon, &device).unwrap_err();
+    assert!(
+        format!("{e:#}").contains("does not fit the architecture"),
+        "{e:#}"
+    );
     assert!(rd.metrics().exists());
     #[cfg(feature = "rerun")]
     assert!(rd.recording().exists());
@@ -239,7 +268,10 @@ fn an_interrupted_run_resumes_to_the_uninterrupted_result() {
         },
     )
     .unwrap_err();
-    assert!(format!("{e:#}").contains("another training config or seed"), "{e:#}");
+    assert!(
+        format!("{e:#}").contains("another training config or seed"),
+        "{e:#}"
+    );
     let resumed = trainer::train(
         &cfg,
         42,
@@ -291,7 +323,11 @@ fn an_interrupted_run_resumes_to_the_uninterrupted_result() {
 fn train_and_encode_from_the_command_line() {
     let tmp = tempfile::tempdir().unwrap();
     let preset = tmp.path().join("tiny.toml");
-    std::fs::write(&preset, format!("seed = 42\n[grasp]\nepisodes_per_indentor = 1\n{TRAIN}")).unwrap();
+    std::fs::write(
+        &preset,
+        format!("seed = 42\n[grasp]\nepisodes_per_indentor = 1\n{TRAIN}"),
+    )
+    .unwrap();
     let run = tmp.path().join("run");
     let train = |extra: &[&str]| {
         Command::new(exe())
@@ -323,7 +359,14 @@ fn train_and_encode_from_the_command_line() {
     );
     assert!(e.contains("section [train] is missing"), "{e}");
     // A bad field names itself.
-    std::fs::write(&bare, format!("seed = 1\n[grasp]\nepisodes_per_indentor = 1\n{}", TRAIN.replace("daimon_resolution = 28", "daimon_resolution = 30"))).unwrap();
+    std::fs::write(
+        &bare,
+        format!(
+            "seed = 1\n[grasp]\nepisodes_per_indentor = 1\n{}",
+            TRAIN.replace("daimon_resolution = 28", "daimon_resolution = 30")
+        ),
+    )
+    .unwrap();
     let e = err_line(
         &Command::new(exe())
             .args(["train", "--config", bare.to_str().unwrap()])
@@ -342,7 +385,12 @@ fn train_and_encode_from_the_command_line() {
         .unwrap());
     assert!(out.contains("encoded"), "{out}");
     let ds = tactx::dataset::manifest::Dataset::open(dataset()).unwrap();
-    let rows: usize = ds.manifest.trajectories.iter().map(|t| 2 * t.time.len()).sum();
+    let rows: usize = ds
+        .manifest
+        .trajectories
+        .iter()
+        .map(|t| 2 * t.time.len())
+        .sum();
     let script = format!(
         "import json\nfrom safetensors import safe_open\nfrom safetensors.numpy import load_file\n\
          t = load_file({p:?})\nmeta = safe_open({p:?}, 'np').metadata()\n\
@@ -355,7 +403,10 @@ fn train_and_encode_from_the_command_line() {
          print('ok', t['mu'].shape)\n",
         p = latents.to_str().unwrap()
     );
-    let py = Command::new("python3").args(["-c", &script]).output().unwrap();
+    let py = Command::new("python3")
+        .args(["-c", &script])
+        .output()
+        .unwrap();
     assert!(
         py.status.success(),
         "{}",

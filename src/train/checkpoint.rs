@@ -25,13 +25,10 @@ fn tmp_path(path: &Path) -> PathBuf {
     PathBuf::from(s)
 }
 
-fn save<M: ModuleSnapshot>(
-    module: &M,
-    path: &Path,
-    metadata: &[(&str, String)],
-) -> Result<()> {
+fn save<M: ModuleSnapshot>(module: &M, path: &Path, metadata: &[(&str, String)]) -> Result<()> {
     if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("{}: cannot create", dir.display()))?;
     }
     let tmp = tmp_path(path);
     let mut store = SafetensorsStore::from_file(&tmp).overwrite(true);
@@ -74,15 +71,32 @@ fn field<'a>(meta: &'a HashMap<String, String>, path: &Path, key: &str) -> Resul
 }
 
 fn model_config(meta: &HashMap<String, String>, path: &Path) -> Result<ModelConfig> {
-    serde_json::from_str(field(meta, path, "tactx.model")?)
-        .with_context(|| format!("{}: metadata `tactx.model` is not a model config", path.display()))
+    serde_json::from_str(field(meta, path, "tactx.model")?).with_context(|| {
+        format!(
+            "{}: metadata `tactx.model` is not a model config",
+            path.display()
+        )
+    })
 }
 
 fn load<M: ModuleSnapshot>(module: &mut M, path: &Path) -> Result<()> {
     let mut store = SafetensorsStore::from_file(path);
-    let result = module
-        .load_from(&mut store)
-        .map_err(|e| anyhow::anyhow!("{}: cannot load: {e}", path.display()))?;
+    let result = module.load_from(&mut store).map_err(|e| {
+        let text = e.to_string();
+        let shapes = text.matches("ShapeMismatch").count();
+        if shapes > 0 {
+            let first = &text[text.find("ShapeMismatch").unwrap_or(0)..];
+            let first: String = first.chars().take_while(|c| *c != ']').collect();
+            anyhow::anyhow!(
+                "{}: does not fit the architecture ({shapes} tensors of another shape, first: \
+                 {first}])",
+                path.display()
+            )
+        } else {
+            let short: String = text.chars().take(300).collect();
+            anyhow::anyhow!("{}: cannot load: {short}", path.display())
+        }
+    })?;
     if !result.errors.is_empty() || !result.missing.is_empty() {
         let first: Vec<String> = result
             .errors

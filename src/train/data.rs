@@ -133,16 +133,12 @@ impl TrainData {
                     Split::Train => &mut f.train,
                     Split::Val => &mut f.val,
                 };
-                list.extend(
-                    t.contact
-                        .iter()
-                        .enumerate()
-                        .filter(|(_, c)| **c != 0)
-                        .map(|(frame, _)| FrameRef {
-                            trajectory: k,
-                            frame,
-                        }),
-                );
+                list.extend(t.contact.iter().enumerate().filter(|(_, c)| **c != 0).map(
+                    |(frame, _)| FrameRef {
+                        trajectory: k,
+                        frame,
+                    },
+                ));
             }
             for split in [Split::Train, Split::Val] {
                 if f.split(split).len() < 2 {
@@ -382,8 +378,8 @@ pub fn normalized(
 
 /// Reads a normalization file written beside a checkpoint.
 pub fn read_normalization(path: &Path) -> Result<Normalization> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("{}: cannot read", path.display()))?;
     let de = &mut serde_json::Deserializer::from_str(&text);
     serde_path_to_error::deserialize(de)
         .map_err(|e| anyhow::anyhow!("{}: field `{}`: {}", path.display(), e.path(), e.inner()))

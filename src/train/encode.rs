@@ -81,7 +81,9 @@ pub fn encode_dataset(
     for (k, t) in dataset.manifest.trajectories.iter().enumerate() {
         let shard = dataset.shard(k)?;
         let frames = t.time.len();
-        let pairs: Vec<_> = (0..frames).map(|f| dataset.aligned_pair(&shard, f)).collect();
+        let pairs: Vec<_> = (0..frames)
+            .map(|f| dataset.aligned_pair(&shard, f))
+            .collect();
         for (side, kind) in [t.left, t.right].into_iter().enumerate() {
             let enc = by_kind(kind);
             for start in (0..frames).step_by(batch.max(1)) {
@@ -112,12 +114,7 @@ fn bytes<T: Copy>(v: &[T]) -> Vec<u8> {
 }
 
 /// Writes the latents with their metadata (names of the codes, object names, the run).
-pub fn write_latents(
-    l: &Latents,
-    objects: &[String],
-    source: &str,
-    path: &Path,
-) -> Result<()> {
+pub fn write_latents(l: &Latents, objects: &[String], source: &str, path: &Path) -> Result<()> {
     if cfg!(target_endian = "big") {
         bail!("writing latents needs a little-endian machine");
     }
@@ -158,7 +155,8 @@ pub fn write_latents(
     let bytes = safetensors::serialize(views, Some(meta))
         .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("{}: cannot create", dir.display()))?;
     }
     crate::dataset::shard::write_atomic(path, &bytes)
         .with_context(|| format!("{}: cannot write", path.display()))

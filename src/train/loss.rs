@@ -174,7 +174,10 @@ impl LossConfig {
             }
         }
         if !(self.temperature.is_finite() && self.temperature > 0.0) {
-            return Err(format!("`temperature` must be > 0, got {}", self.temperature));
+            return Err(format!(
+                "`temperature` must be > 0, got {}",
+                self.temperature
+            ));
         }
         Ok(())
     }
@@ -324,7 +327,11 @@ mod tests {
         assert!((val(l2_align(a.clone(), b.clone())) - 14.5).abs() < 1e-6);
         let c: Vec<f32> = pair_cosine(a, b).into_data().try_to_vec().unwrap();
         assert!((c[0] as f64 - 1.0 / 5f64.sqrt()).abs() < 1e-6);
-        assert!(c[1].abs() < 1e-6, "a zero vector has cosine 0, not NaN: {}", c[1]);
+        assert!(
+            c[1].abs() < 1e-6,
+            "a zero vector has cosine 0, not NaN: {}",
+            c[1]
+        );
     }
 
     #[test]

@@ -146,9 +146,9 @@ impl Backend {
             #[cfg(feature = "ndarray")]
             Backend::Ndarray => Ok(burn::tensor::Device::ndarray()),
             #[cfg(not(feature = "ndarray"))]
-            Backend::Ndarray => bail!(
-                "the ndarray backend is not in this build; rebuild with `--features ndarray`"
-            ),
+            Backend::Ndarray => {
+                bail!("the ndarray backend is not in this build; rebuild with `--features ndarray`")
+            }
         }
     }
 }

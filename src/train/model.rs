@@ -71,7 +71,9 @@ impl ModelConfig {
     pub fn validate(&self) -> Result<(), String> {
         let nonzero = |name: &str, v: &[usize]| {
             if v.is_empty() || v.contains(&0) {
-                Err(format!("`{name}` must be a non-empty list of positive sizes"))
+                Err(format!(
+                    "`{name}` must be a non-empty list of positive sizes"
+                ))
             } else {
                 Ok(())
             }
@@ -149,12 +151,7 @@ impl ModelConfig {
             SensorKind::Daimon => SensorDecoder::Daimon(DaimonDecoder::new(self, device)),
             SensorKind::EFlesh => {
                 let rev: Vec<usize> = self.eflesh_hidden.iter().rev().copied().collect();
-                SensorDecoder::EFlesh(Mlp::new(
-                    self.latent_dim,
-                    &rev,
-                    EFLESH_CHANNELS,
-                    device,
-                ))
+                SensorDecoder::EFlesh(Mlp::new(self.latent_dim, &rev, EFLESH_CHANNELS, device))
             }
             SensorKind::FlexiTac => SensorDecoder::FlexiTac(FlexiTacDecoder::new(self, device)),
         }

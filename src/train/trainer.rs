@@ -223,7 +223,8 @@ pub fn pair_terms(
             let [_, c, h, w] = t.dims();
             t.slice([k * n..(k + 1) * n, 0..c, 0..h, 0..w])
         };
-        let self_ = loss::l1(half(gi.clone(), 0), xi.clone()) + loss::l1(half(gj.clone(), 1), xj.clone());
+        let self_ =
+            loss::l1(half(gi.clone(), 0), xi.clone()) + loss::l1(half(gj.clone(), 1), xj.clone());
         let cross = loss::l1(half(gi, 1), xi) + loss::l1(half(gj, 0), xj);
         (Some(self_), Some(cross))
     } else {
@@ -362,8 +363,8 @@ fn write_json<T: Serialize>(path: &Path, v: &T) -> Result<()> {
 }
 
 fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("{}: cannot read", path.display()))?;
     let de = &mut serde_json::Deserializer::from_str(&text);
     serde_path_to_error::deserialize(de)
         .map_err(|e| anyhow::anyhow!("{}: field `{}`: {}", path.display(), e.path(), e.inner()))
@@ -491,7 +492,8 @@ pub fn train(
             );
         }
     } else {
-        std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
+        std::fs::create_dir_all(out)
+            .with_context(|| format!("{}: cannot create", out.display()))?;
         write_json(&run.run_json(), &info)?;
     }
 
@@ -520,9 +522,8 @@ pub fn train(
         if run.metrics().exists() {
             let text = std::fs::read_to_string(run.metrics())?;
             for (k, line) in text.lines().enumerate() {
-                let m: EpochMetrics = serde_json::from_str(line).with_context(|| {
-                    format!("{}: line {}", run.metrics().display(), k + 1)
-                })?;
+                let m: EpochMetrics = serde_json::from_str(line)
+                    .with_context(|| format!("{}: line {}", run.metrics().display(), k + 1))?;
                 if m.epoch < done {
                     history.push(m);
                 }
@@ -595,7 +596,8 @@ pub fn train(
                 })
                 .collect();
             let terms;
-            (model, terms) = train_step(model, &mut optim, cfg.learning_rate, &cfg.loss, w, batches);
+            (model, terms) =
+                train_step(model, &mut optim, cfg.learning_rate, &cfg.loss, w, batches);
             for (k, t) in terms.iter().enumerate() {
                 accs[k].add(t, w, 1.0);
             }
@@ -607,7 +609,16 @@ pub fn train(
             .zip(&accs)
             .map(|(p, a)| (p.pair.name().to_string(), a.means()))
             .collect();
-        let val = validate(&model.valid(), &data, &norm, &cfg.loss, w, b, Split::Val, &device);
+        let val = validate(
+            &model.valid(),
+            &data,
+            &norm,
+            &cfg.loss,
+            w,
+            b,
+            Split::Val,
+            &device,
+        );
         let m = EpochMetrics {
             epoch,
             weights: w,
