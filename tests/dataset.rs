@@ -2,6 +2,9 @@
 //! resumable, readable (memory-mapped here, and from Python with safetensors + json), and
 //! every damaged file gets one clear line.
 
+mod common;
+use common::{err_line, ok};
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -47,24 +50,6 @@ fn files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
         out.push((p.file_name().unwrap().into(), std::fs::read(&p).unwrap()));
     }
     out
-}
-
-fn ok(out: &Output) {
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
-
-fn err_line(out: &Output) -> String {
-    assert!(!out.status.success());
-    let e = String::from_utf8_lossy(&out.stderr).to_string();
-    assert!(!e.contains("panicked"), "{e}");
-    e.lines()
-        .find(|l| l.starts_with("error"))
-        .unwrap_or_else(|| panic!("no error line: {e}"))
-        .to_string()
 }
 
 #[test]

@@ -3,8 +3,11 @@
 //! result, encoders load one sensor at a time and refuse the wrong sensor, and the encoded
 //! latents are readable from Python.
 
+mod common;
+use common::{err_line, ok};
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 use std::sync::OnceLock;
 
 use burn::module::Module;
@@ -44,25 +47,6 @@ flexitac_widths = [8, 16]
 
 fn exe() -> &'static str {
     env!("CARGO_BIN_EXE_tactx")
-}
-
-fn ok(out: &Output) -> String {
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).to_string()
-}
-
-fn err_line(out: &Output) -> String {
-    assert!(!out.status.success());
-    let e = String::from_utf8_lossy(&out.stderr).to_string();
-    assert!(!e.contains("panicked"), "{e}");
-    e.lines()
-        .find(|l| l.starts_with("error"))
-        .unwrap_or_else(|| panic!("no error line: {e}"))
-        .to_string()
 }
 
 /// One tiny dataset shared by the tests of this file (generated once).
@@ -149,7 +133,7 @@ fn training_lowers_the_losses_and_aligns_pairs_beyond_an_untrained_model() {
     let (trained, _) =
         tactx::train::checkpoint::load_model(&RunDir(run.clone()).model(), None, &device).unwrap();
     let cos = |m, split| {
-        trainer::validate(m, &data, &norm, &cfg.loss, w, 16, split, &device)
+        trainer::validate(m, &data, &norm, &cfg.loss, w, 16, split)
             .into_iter()
             .map(|(k, t)| (k, t.cosine))
             .collect::<Vec<_>>()
@@ -347,34 +331,28 @@ fn train_and_encode_from_the_command_line() {
     let e = err_line(&train(&["--pairs", "D_XY"]));
     assert!(e.contains("unknown pair dataset"), "{e}");
 
-    // A preset without [train].
+    // A preset without [train], and one with a bad field: one line each, naming it.
     let bare = tmp.path().join("bare.toml");
-    std::fs::write(&bare, "seed = 1\n[grasp]\nepisodes_per_indentor = 1\n").unwrap();
-    let e = err_line(
-        &Command::new(exe())
-            .args(["train", "--config", bare.to_str().unwrap()])
-            .args(["--dataset", dataset().to_str().unwrap(), "--out", "unused"])
-            .output()
-            .unwrap(),
-    );
+    let refused = |preset: &str| {
+        std::fs::write(
+            &bare,
+            format!("seed = 1\n[grasp]\nepisodes_per_indentor = 1\n{preset}"),
+        )
+        .unwrap();
+        err_line(
+            &Command::new(exe())
+                .args(["train", "--config", bare.to_str().unwrap()])
+                .args(["--dataset", dataset().to_str().unwrap(), "--out", "unused"])
+                .output()
+                .unwrap(),
+        )
+    };
+    let e = refused("");
     assert!(e.contains("section [train] is missing"), "{e}");
-    // A bad field names itself.
-    std::fs::write(
-        &bare,
-        format!(
-            "seed = 1\n[grasp]\nepisodes_per_indentor = 1\n{}",
-            TRAIN.replace("daimon_resolution = 28", "daimon_resolution = 30")
-        ),
-    )
-    .unwrap();
-    let e = err_line(
-        &Command::new(exe())
-            .args(["train", "--config", bare.to_str().unwrap()])
-            .args(["--dataset", dataset().to_str().unwrap(), "--out", "unused"])
-            .output()
-            .unwrap(),
-    );
+    let e = refused(&TRAIN.replace("daimon_resolution = 28", "daimon_resolution = 30"));
     assert!(e.contains("daimon_resolution"), "{e}");
+    let e = refused(&TRAIN.replace("daimon_stem = 8", "daimon_stme = 8"));
+    assert!(e.contains("daimon_stme"), "{e}");
 
     let latents = tmp.path().join("latents.safetensors");
     let out = ok(&Command::new(exe())

@@ -70,6 +70,23 @@ fn field<'a>(meta: &'a HashMap<String, String>, path: &Path, key: &str) -> Resul
     })
 }
 
+/// Checks the file's `tactx.format` is `want` (`what` names it in the message).
+fn expect_format(
+    meta: &HashMap<String, String>,
+    path: &Path,
+    want: &str,
+    what: &str,
+) -> Result<()> {
+    let format = field(meta, path, "tactx.format")?;
+    if format != want {
+        bail!(
+            "{}: is a `{format}` file, expected {what} (`{want}`)",
+            path.display()
+        );
+    }
+    Ok(())
+}
+
 fn model_config(meta: &HashMap<String, String>, path: &Path) -> Result<ModelConfig> {
     serde_json::from_str(field(meta, path, "tactx.model")?).with_context(|| {
         format!(
@@ -135,13 +152,7 @@ pub fn load_model(
     device: &Device,
 ) -> Result<(TactxModel, ModelConfig)> {
     let meta = read_metadata(path)?;
-    let format = field(&meta, path, "tactx.format")?;
-    if format != MODEL_FORMAT {
-        bail!(
-            "{}: is a `{format}` file, expected a whole model (`{MODEL_FORMAT}`)",
-            path.display()
-        );
-    }
+    expect_format(&meta, path, MODEL_FORMAT, "a whole model")?;
     let config = model_config(&meta, path)?;
     if let Some(e) = expected
         && e != &config
@@ -196,13 +207,7 @@ impl DeployedEncoder {
     /// a whole-model file, or weights that do not fit the stored architecture are errors.
     pub fn load(path: &Path, kind: SensorKind, device: &Device) -> Result<Self> {
         let meta = read_metadata(path)?;
-        let format = field(&meta, path, "tactx.format")?;
-        if format != ENCODER_FORMAT {
-            bail!(
-                "{}: is a `{format}` file, expected a one-sensor encoder (`{ENCODER_FORMAT}`)",
-                path.display()
-            );
-        }
+        expect_format(&meta, path, ENCODER_FORMAT, "a one-sensor encoder")?;
         let sensor = field(&meta, path, "tactx.sensor")?;
         if sensor != kind.name() {
             bail!(

@@ -111,7 +111,7 @@ impl TrainData {
     /// frames. A selected pair dataset with fewer than two frames in a split is an error.
     pub fn open(dir: &Path, pairs: &[PairDataset], daimon_resolution: usize) -> Result<Self> {
         let dataset = Dataset::open(dir)?;
-        if daimon_resolution == 0 || DAIMON_SIZE % daimon_resolution != 0 {
+        if daimon_resolution == 0 || !DAIMON_SIZE.is_multiple_of(daimon_resolution) {
             bail!("Daimon resolution {daimon_resolution} does not divide {DAIMON_SIZE}");
         }
         let shards = (0..dataset.manifest.trajectories.len())

@@ -90,14 +90,14 @@ impl ModelConfig {
             return Err("`daimon_widths` and `daimon_blocks` must have the same length".into());
         }
         let r = self.daimon_resolution;
-        if r == 0 || sensor_models::observation::DAIMON_SIZE % r != 0 {
+        if r == 0 || !sensor_models::observation::DAIMON_SIZE.is_multiple_of(r) {
             return Err(format!(
                 "`daimon_resolution` must divide {}, got {r}",
                 sensor_models::observation::DAIMON_SIZE
             ));
         }
         let up = 1usize << self.daimon_decoder.len();
-        if r % up != 0 {
+        if !r.is_multiple_of(up) {
             return Err(format!(
                 "`daimon_resolution` {r} must be divisible by 2^{} (one doubling per \
                  `daimon_decoder` stage)",
@@ -105,7 +105,8 @@ impl ModelConfig {
             ));
         }
         let stages = self.flexitac_widths.len() - 1;
-        if FLEXITAC_ROWS % (1 << stages) != 0 || FLEXITAC_COLS % (1 << stages) != 0 {
+        if !FLEXITAC_ROWS.is_multiple_of(1 << stages) || !FLEXITAC_COLS.is_multiple_of(1 << stages)
+        {
             return Err(format!(
                 "`flexitac_widths` has {stages} down-sampling stages; the {FLEXITAC_ROWS} x \
                  {FLEXITAC_COLS} grid allows at most 2"
@@ -517,6 +518,23 @@ fn up(cin: usize, cout: usize, d: &Device) -> ConvTranspose2d {
         .init(d)
 }
 
+/// Linear to a [C, h, w] map, ReLU, transposed convolutions (each with a ReLU), a last
+/// convolution: the shape both convolutional decoders share.
+fn decode_maps(
+    fc: &Linear,
+    ups: &[ConvTranspose2d],
+    out: &Conv2d,
+    z: Tensor<2>,
+    [c, h, w]: [usize; 3],
+) -> Tensor<4> {
+    let [b, _] = z.dims();
+    let mut y = relu(fc.forward(z)).reshape([b, c, h, w]);
+    for u in ups {
+        y = relu(u.forward(y));
+    }
+    out.forward(y)
+}
+
 /// Daimon decoder: linear to a C x s x s map, then transposed convolutions each doubling the
 /// resolution, then a 3x3 convolution to the three channels.
 #[derive(Module, Debug)]
@@ -550,12 +568,8 @@ impl DaimonDecoder {
     }
 
     fn forward(&self, z: Tensor<2>) -> Tensor<4> {
-        let [b, _] = z.dims();
-        let mut y = relu(self.fc.forward(z)).reshape([b, self.channels, self.start, self.start]);
-        for u in &self.ups {
-            y = relu(u.forward(y));
-        }
-        self.out.forward(y)
+        let shape = [self.channels, self.start, self.start];
+        decode_maps(&self.fc, &self.ups, &self.out, z, shape)
     }
 }
 
@@ -590,11 +604,7 @@ impl FlexiTacDecoder {
     }
 
     fn forward(&self, z: Tensor<2>) -> Tensor<4> {
-        let [b, _] = z.dims();
-        let mut y = relu(self.fc.forward(z)).reshape([b, self.channels, self.rows, self.cols]);
-        for u in &self.ups {
-            y = relu(u.forward(y));
-        }
-        self.out.forward(y)
+        let shape = [self.channels, self.rows, self.cols];
+        decode_maps(&self.fc, &self.ups, &self.out, z, shape)
     }
 }

@@ -17,6 +17,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
+use burn::module::Module;
 use burn::optim::decay::WeightDecayConfig;
 use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
 use burn::prelude::*;
@@ -337,8 +338,8 @@ pub fn validate(
     w: Weights,
     b: usize,
     split: Split,
-    device: &Device,
 ) -> std::collections::BTreeMap<String, TermMeans> {
+    let device = &model.devices()[0];
     let mut out = std::collections::BTreeMap::new();
     for p in &data.pairs {
         let frames = p.split(split);
@@ -580,6 +581,8 @@ pub fn train(
             .map(|(k, p)| epoch_batches(&p.train, sizes[k], steps, seed, epoch, k))
             .collect();
         let mut accs: Vec<Acc> = data.pairs.iter().map(|_| Acc::default()).collect();
+        // `step` also seeds the step's noise, so it is an index and not an iterator item.
+        #[allow(clippy::needless_range_loop)]
         for step in 0..steps {
             let mut r = rng(seed, epoch, step + 1, 0);
             let batches: Vec<StepBatch> = data
@@ -609,16 +612,7 @@ pub fn train(
             .zip(&accs)
             .map(|(p, a)| (p.pair.name().to_string(), a.means()))
             .collect();
-        let val = validate(
-            &model.valid(),
-            &data,
-            &norm,
-            &cfg.loss,
-            w,
-            b,
-            Split::Val,
-            &device,
-        );
+        let val = validate(&model.valid(), &data, &norm, &cfg.loss, w, b, Split::Val);
         let m = EpochMetrics {
             epoch,
             weights: w,
