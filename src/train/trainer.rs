@@ -8,9 +8,11 @@
 //! receives one item and not the epoch, while alpha(t) and beta(t) are functions of the
 //! epoch; the step needs three batches from three datasets of different sizes; and
 //! checkpoints must be safetensors with the normalization beside them and must resume to
-//! the bit-identical result of an uninterrupted run. Every random draw (batch order, the
-//! reparameterization noise) is derived from (seed, epoch, step), so an epoch boundary is a
-//! complete state: model, Adam moments, epoch number.
+//! the bit-identical result of an uninterrupted run. For the same last reason batches are
+//! assembled here rather than by burn's `DataLoader` (whose shuffling draws from its own
+//! generator): every random draw (batch order, the reparameterization noise) is derived from
+//! (seed, epoch, step), so an epoch boundary is a complete state: model, Adam moments, epoch
+//! number.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
