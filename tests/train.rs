@@ -322,10 +322,17 @@ fn train_and_encode_from_the_command_line() {
             .output()
             .unwrap()
     };
-    let out = ok(&train(&["--objective", "l2_align"]));
+    // The transitive test's selection: D and F never shown together.
+    let out = ok(&train(&["--objective", "l2_align", "--pairs", "D_DE,D_EF"]));
     assert!(out.contains("trained 2 epochs (l2_align)"), "{out}");
     let lines = std::fs::read_to_string(run.join("metrics.jsonl")).unwrap();
     assert_eq!(lines.lines().count(), 2);
+    for line in lines.lines() {
+        let m: tactx::train::trainer::EpochMetrics = serde_json::from_str(line).unwrap();
+        let pairs: Vec<&String> = m.train.keys().collect();
+        assert_eq!(pairs, ["D_DE", "D_EF"]);
+        assert_eq!(m.val.keys().collect::<Vec<_>>(), pairs);
+    }
     let e = err_line(&train(&[]));
     assert!(e.contains("--resume"), "{e}");
     let e = err_line(&train(&["--pairs", "D_XY"]));

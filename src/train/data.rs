@@ -241,10 +241,13 @@ impl TrainData {
                     }
                     m
                 })
-                .reduce(
-                    || vec![Moments::default(); channels],
-                    |a, b| a.into_iter().zip(b).map(|(x, y)| x.merge(y)).collect(),
-                );
+                // Collected in frame order and summed sequentially: the same statistics to
+                // the last bit whatever the thread count or scheduling.
+                .collect::<Vec<_>>()
+                .into_iter()
+                .fold(vec![Moments::default(); channels], |a, b| {
+                    a.into_iter().zip(b).map(|(x, y)| x.merge(y)).collect()
+                });
             for (c, mc) in m.iter().enumerate() {
                 let (mean, std) = mc.mean_std();
                 match kind {
