@@ -143,7 +143,9 @@ impl Backend {
     pub fn device(self) -> Result<burn::tensor::Device> {
         match self {
             Backend::Flex => Ok(burn::tensor::Device::flex()),
+            // Deprecated by burn 0.22; kept selectable so the two CPU backends can be compared.
             #[cfg(feature = "ndarray")]
+            #[allow(deprecated)]
             Backend::Ndarray => Ok(burn::tensor::Device::ndarray()),
             #[cfg(not(feature = "ndarray"))]
             Backend::Ndarray => {
