@@ -397,33 +397,30 @@ fn generate_refuses_a_preset_without_a_usable_dataset_section() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = dir.path().join("nodata.toml");
     let out = dir.path().join("out");
-    std::fs::write(&cfg, "seed = 1\n[grasp]\nepisodes_per_indentor = 1\n").unwrap();
-    let o = tactx(&[
-        "generate",
-        "--config",
-        cfg.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_clear_error(&o, &["nodata.toml", "[dataset]"]);
-    std::fs::write(&cfg, "seed = 1\n[grasp]\nepisodes_per_indentor = 1\n[dataset]\ntrajectories_per_config = 2\nval_fraction = 1.5\n").unwrap();
-    let o = tactx(&[
-        "generate",
-        "--config",
-        cfg.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_clear_error(&o, &["nodata.toml", "val_fraction"]);
-    std::fs::write(&cfg, "seed = 1\n[grasp]\nepisodes_per_indentor = 1\n[dataset]\ntrajectories_per_config = 2\nindentors = [\"banana\"]\n").unwrap();
-    let o = tactx(&[
-        "generate",
-        "--config",
-        cfg.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_clear_error(&o, &["banana"]);
+    let refused = |preset: &str, words: &[&str]| {
+        std::fs::write(
+            &cfg,
+            format!("seed = 1\n[grasp]\nepisodes_per_indentor = 1\n{preset}"),
+        )
+        .unwrap();
+        let o = tactx(&[
+            "generate",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_clear_error(&o, words);
+    };
+    refused("", &["nodata.toml", "[dataset]"]);
+    refused(
+        "[dataset]\ntrajectories_per_config = 2\nval_fraction = 1.5\n",
+        &["nodata.toml", "val_fraction"],
+    );
+    refused(
+        "[dataset]\ntrajectories_per_config = 2\nindentors = [\"banana\"]\n",
+        &["banana"],
+    );
     // Nothing that looks like a finished dataset was left behind.
     assert!(!out.join("manifest.json").exists());
 }

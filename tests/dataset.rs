@@ -140,11 +140,14 @@ fn damaged_files_get_one_clear_line() {
     let shard = out.join("shards/traj-000000.safetensors");
     let bytes = std::fs::read(&shard).unwrap();
     std::fs::write(&shard, &bytes[..bytes.len() / 2]).unwrap();
-    let e = Dataset::open(&out)
-        .unwrap()
-        .shard(0)
-        .unwrap_err()
-        .to_string();
+    let shard_error = || {
+        Dataset::open(&out)
+            .unwrap()
+            .shard(0)
+            .unwrap_err()
+            .to_string()
+    };
+    let e = shard_error();
     assert!(
         e.contains("traj-000000.safetensors") && e.contains("truncated"),
         "{e}"
@@ -153,11 +156,7 @@ fn damaged_files_get_one_clear_line() {
     let mut junk = bytes.clone();
     junk[8..40].copy_from_slice(&[b'#'; 32]);
     std::fs::write(&shard, &junk).unwrap();
-    let e = Dataset::open(&out)
-        .unwrap()
-        .shard(0)
-        .unwrap_err()
-        .to_string();
+    let e = shard_error();
     assert!(
         e.contains("traj-000000.safetensors") && e.contains("safetensors"),
         "{e}"

@@ -369,6 +369,18 @@ fn train_and_encode_from_the_command_line() {
         .output()
         .unwrap());
     assert!(out.contains("encoded"), "{out}");
+    // The same run and dataset give the same bytes.
+    let again = tmp.path().join("again.safetensors");
+    ok(&Command::new(exe())
+        .args(["encode", "--checkpoint", run.to_str().unwrap()])
+        .args(["--dataset", dataset().to_str().unwrap()])
+        .args(["--out", again.to_str().unwrap()])
+        .output()
+        .unwrap());
+    assert_eq!(
+        std::fs::read(&latents).unwrap(),
+        std::fs::read(&again).unwrap()
+    );
     let ds = tactx::dataset::manifest::Dataset::open(dataset()).unwrap();
     let rows: usize = ds
         .manifest
@@ -378,12 +390,13 @@ fn train_and_encode_from_the_command_line() {
         .sum();
     let script = format!(
         "import json\nfrom safetensors import safe_open\nfrom safetensors.numpy import load_file\n\
-         t = load_file({p:?})\nmeta = safe_open({p:?}, 'np').metadata()\n\
+         t = load_file({p:?})\nmeta = json.loads(safe_open({p:?}, 'np').metadata()['tactx'])\n\
          assert t['mu'].shape == ({rows}, 16), t['mu'].shape\n\
          for k in ['sensor', 'side', 'pair', 'trajectory', 'frame', 'object', 'split', 'contact']:\n    assert t[k].shape == ({rows},), k\n\
          assert set(t['sensor'].tolist()) == {{0, 1, 2}}\n\
-         assert json.loads(meta['tactx.codes'])['sensor'] == ['daimon', 'eflesh', 'flexitac']\n\
-         names = json.loads(meta['tactx.objects'])\n\
+         assert meta['format'] == 'tactx-latents/1'\n\
+         assert meta['codes']['sensor'] == ['daimon', 'eflesh', 'flexitac']\n\
+         names = meta['objects']\n\
          assert 'small_ball' in names, names\n\
          print('ok', t['mu'].shape)\n",
         p = latents.to_str().unwrap()

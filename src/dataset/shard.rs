@@ -43,14 +43,14 @@ fn f64_bytes<'a>(v: impl IntoIterator<Item = &'a f64>) -> Vec<u8> {
     v.into_iter().flat_map(|x| x.to_le_bytes()).collect()
 }
 
-fn f32_bytes<'a>(v: impl IntoIterator<Item = &'a f32>) -> Vec<u8> {
+pub(crate) fn f32_bytes<'a>(v: impl IntoIterator<Item = &'a f32>) -> Vec<u8> {
     v.into_iter().flat_map(|x| x.to_le_bytes()).collect()
 }
 
 /// Serializes a shard: deterministic bytes for the same data (tensors sorted by the format).
 pub fn serialize(d: &ShardData) -> Result<Vec<u8>, safetensors::SafeTensorError> {
     let n = d.time.len();
-    let mut t: Vec<(String, Dtype, Vec<usize>, Vec<u8>)> = vec![
+    let mut t: Vec<Column> = vec![
         ("time".into(), Dtype::F64, vec![n], f64_bytes(&d.time)),
         ("opening".into(), Dtype::F64, vec![n], f64_bytes(&d.opening)),
         (
@@ -151,14 +151,25 @@ pub fn serialize(d: &ShardData) -> Result<Vec<u8>, safetensors::SafeTensorError>
             }
         }
     }
-    let views: Vec<(String, TensorView<'_>)> = t
+    // One metadata key: its serialization cannot depend on map order.
+    let meta = HashMap::from([("config_sha256".to_string(), d.config_sha256.clone())]);
+    serialize_columns(&t, meta)
+}
+
+/// One tensor of a safetensors file: name, dtype, shape, little-endian bytes.
+pub(crate) type Column = (String, Dtype, Vec<usize>, Vec<u8>);
+
+/// Serializes tensors given as [`Column`]s, with `meta` as the file's metadata.
+pub(crate) fn serialize_columns(
+    cols: &[Column],
+    meta: HashMap<String, String>,
+) -> Result<Vec<u8>, safetensors::SafeTensorError> {
+    let views: Vec<(String, TensorView<'_>)> = cols
         .iter()
         .map(|(name, dt, shape, bytes)| {
             Ok((name.clone(), TensorView::new(*dt, shape.clone(), bytes)?))
         })
         .collect::<Result<_, safetensors::SafeTensorError>>()?;
-    // One metadata key: its serialization cannot depend on map order.
-    let meta = HashMap::from([("config_sha256".to_string(), d.config_sha256.clone())]);
     safetensors::serialize(views, Some(meta))
 }
 

@@ -6,15 +6,16 @@ use std::collections::HashMap;
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
-use safetensors::tensor::{Dtype, TensorView};
+use safetensors::tensor::Dtype;
 use sensor_models::SensorKind;
 
 use super::checkpoint::DeployedEncoder;
 use super::data::sensor_index;
 use super::trainer::RunDir;
 use crate::dataset::manifest::{Dataset, Split};
+use crate::dataset::shard::{Column, f32_bytes, serialize_columns};
 
-/// `tactx.format` of an encoded file.
+/// `format` in an encoded file's `tactx` metadata.
 pub const LATENTS_FORMAT: &str = "tactx-latents/1";
 
 /// The latents of a dataset, one row per (trajectory, frame, finger).
@@ -106,54 +107,51 @@ pub fn encode_dataset(
     Ok(out)
 }
 
-fn bytes<T: Copy>(v: &[T]) -> Vec<u8> {
-    let n = std::mem::size_of_val(v);
-    // SAFETY: plain-old-data slices (f32, u8, u32, u64) viewed as their little-endian bytes on
-    // the little-endian targets this crate builds for.
-    unsafe { std::slice::from_raw_parts(v.as_ptr() as *const u8, n) }.to_vec()
-}
-
 /// Writes the latents with their metadata (names of the codes, object names, the run).
 pub fn write_latents(l: &Latents, objects: &[String], source: &str, path: &Path) -> Result<()> {
-    if cfg!(target_endian = "big") {
-        bail!("writing latents needs a little-endian machine");
-    }
     let n = l.len();
-    let cols: Vec<(&str, Dtype, Vec<usize>, Vec<u8>)> = vec![
-        ("mu", Dtype::F32, vec![n, l.dim], bytes(&l.mu)),
-        ("sensor", Dtype::U8, vec![n], l.sensor.clone()),
-        ("side", Dtype::U8, vec![n], l.side.clone()),
-        ("pair", Dtype::U8, vec![n], l.pair.clone()),
-        ("trajectory", Dtype::U64, vec![n], bytes(&l.trajectory)),
-        ("frame", Dtype::U32, vec![n], bytes(&l.frame)),
-        ("object", Dtype::U32, vec![n], bytes(&l.object)),
-        ("split", Dtype::U8, vec![n], l.split.clone()),
-        ("contact", Dtype::U8, vec![n], l.contact.clone()),
+    let cols: Vec<Column> = vec![
+        ("mu".into(), Dtype::F32, vec![n, l.dim], f32_bytes(&l.mu)),
+        ("sensor".into(), Dtype::U8, vec![n], l.sensor.clone()),
+        ("side".into(), Dtype::U8, vec![n], l.side.clone()),
+        ("pair".into(), Dtype::U8, vec![n], l.pair.clone()),
+        (
+            "trajectory".into(),
+            Dtype::U64,
+            vec![n],
+            l.trajectory.iter().flat_map(|v| v.to_le_bytes()).collect(),
+        ),
+        (
+            "frame".into(),
+            Dtype::U32,
+            vec![n],
+            l.frame.iter().flat_map(|v| v.to_le_bytes()).collect(),
+        ),
+        (
+            "object".into(),
+            Dtype::U32,
+            vec![n],
+            l.object.iter().flat_map(|v| v.to_le_bytes()).collect(),
+        ),
+        ("split".into(), Dtype::U8, vec![n], l.split.clone()),
+        ("contact".into(), Dtype::U8, vec![n], l.contact.clone()),
     ];
-    let views = cols
-        .iter()
-        .map(|(name, dt, shape, data)| {
-            TensorView::new(*dt, shape.clone(), data)
-                .map(|v| (name.to_string(), v))
-                .map_err(|e| anyhow::anyhow!("{name}: {e}"))
-        })
-        .collect::<Result<Vec<_>>>()?;
-    let mut meta = HashMap::new();
-    meta.insert("tactx.format".to_string(), LATENTS_FORMAT.to_string());
-    meta.insert(
-        "tactx.codes".to_string(),
-        serde_json::json!({
+    // One metadata key (a JSON object, its keys in a fixed order): the file's bytes cannot
+    // depend on the order of a hash map.
+    let info = serde_json::json!({
+        "format": LATENTS_FORMAT,
+        "codes": {
             "sensor": ["daimon", "eflesh", "flexitac"],
             "side": ["left", "right"],
             "pair": ["D_DE", "D_EF", "D_FD"],
             "split": ["train", "val"],
-        })
-        .to_string(),
-    );
-    meta.insert("tactx.objects".to_string(), serde_json::to_string(objects)?);
-    meta.insert("tactx.source".to_string(), source.to_string());
-    let bytes = safetensors::serialize(views, Some(meta))
-        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        },
+        "objects": objects,
+        "source": source,
+    });
+    let meta = HashMap::from([("tactx".to_string(), info.to_string())]);
+    let bytes =
+        serialize_columns(&cols, meta).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("{}: cannot create", dir.display()))?;

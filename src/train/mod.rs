@@ -17,7 +17,9 @@ pub mod loss;
 pub mod model;
 pub mod trainer;
 
-use anyhow::{Result, bail};
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 
 use crate::dataset::pairing::PairDataset;
@@ -153,4 +155,20 @@ impl Backend {
             }
         }
     }
+}
+
+/// Writes `v` as pretty JSON, atomically.
+pub(crate) fn write_json<T: Serialize>(path: &Path, v: &T) -> Result<()> {
+    let text = serde_json::to_string_pretty(v)?;
+    crate::dataset::shard::write_atomic(path, text.as_bytes())
+        .with_context(|| format!("{}: cannot write", path.display()))
+}
+
+/// Reads a JSON file; a bad field is named with its path.
+pub(crate) fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("{}: cannot read", path.display()))?;
+    let de = &mut serde_json::Deserializer::from_str(&text);
+    serde_path_to_error::deserialize(de)
+        .map_err(|e| anyhow::anyhow!("{}: field `{}`: {}", path.display(), e.path(), e.inner()))
 }

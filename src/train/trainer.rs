@@ -34,7 +34,7 @@ use super::checkpoint;
 use super::data::{FrameRef, Normalization, TrainData, read_normalization};
 use super::loss::{self, LossConfig, Objective, PairTerms, Weights};
 use super::model::{Posterior, TactxModel};
-use super::{Backend, TrainConfig};
+use super::{Backend, TrainConfig, read_json, write_json};
 use crate::dataset::manifest::Split;
 use crate::dataset::pairing::PairDataset;
 
@@ -308,14 +308,19 @@ struct Acc {
 impl Acc {
     fn add(&mut self, t: &PairTerms, w: Weights, weight: f64) {
         self.n += weight;
+        let mut total = 0.0;
         if let (Some(s), Some(c)) = (&t.recon_self, &t.recon_cross) {
+            let (s, c) = (scalar(s), scalar(c));
             self.recon = true;
-            self.recon_self += weight * scalar(s);
-            self.recon_cross += weight * scalar(c);
+            self.recon_self += weight * s;
+            self.recon_cross += weight * c;
+            total += w.recon * (s + c);
         }
-        self.align += weight * scalar(&t.align);
-        self.kl += weight * scalar(&t.kl);
-        self.total += weight * scalar(&t.total(w));
+        let (align, kl) = (scalar(&t.align), scalar(&t.kl));
+        self.align += weight * align;
+        self.kl += weight * kl;
+        // The weighted total of the values read back, as `PairTerms::total` forms it.
+        self.total += weight * (total + w.align * align + w.kl * kl);
         self.cosine += weight * scalar(&t.cosine);
     }
     fn means(&self) -> TermMeans {
@@ -359,47 +364,40 @@ pub fn validate(
     out
 }
 
-fn write_json<T: Serialize>(path: &Path, v: &T) -> Result<()> {
-    let text = serde_json::to_string_pretty(v)?;
-    crate::dataset::shard::write_atomic(path, text.as_bytes())
-        .with_context(|| format!("{}: cannot write", path.display()))
-}
-
-fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("{}: cannot read", path.display()))?;
-    let de = &mut serde_json::Deserializer::from_str(&text);
-    serde_path_to_error::deserialize(de)
-        .map_err(|e| anyhow::anyhow!("{}: field `{}`: {}", path.display(), e.path(), e.inner()))
-}
-
 fn checkpoint_dir(run: &RunDir, epochs_done: usize) -> PathBuf {
     run.checkpoints().join(format!("epoch-{epochs_done:04}"))
+}
+
+/// The `epoch-NNNN` folders of the run, with their epoch counts, in ascending order.
+fn checkpoint_epochs(run: &RunDir) -> Result<Vec<(usize, PathBuf)>> {
+    let dir = run.checkpoints();
+    if !dir.exists() {
+        return Ok(Vec::new());
+    }
+    let mut all = Vec::new();
+    for e in std::fs::read_dir(&dir).with_context(|| format!("{}: cannot list", dir.display()))? {
+        let p = e?.path();
+        if let Some(n) = p
+            .file_name()
+            .and_then(|n| n.to_str())
+            .and_then(|n| n.strip_prefix("epoch-"))
+            .and_then(|n| n.parse::<usize>().ok())
+        {
+            all.push((n, p));
+        }
+    }
+    all.sort();
+    Ok(all)
 }
 
 /// The latest complete checkpoint: the `epoch-NNNN` folder with the most epochs whose
 /// `state.json` (written last) exists.
 fn last_checkpoint(run: &RunDir) -> Result<Option<(PathBuf, usize)>> {
-    let dir = run.checkpoints();
-    if !dir.exists() {
-        return Ok(None);
-    }
-    let mut best = None;
-    for e in std::fs::read_dir(&dir).with_context(|| format!("{}: cannot list", dir.display()))? {
-        let p = e?.path();
-        let Some(n) = p
-            .file_name()
-            .and_then(|n| n.to_str())
-            .and_then(|n| n.strip_prefix("epoch-"))
-            .and_then(|n| n.parse::<usize>().ok())
-        else {
-            continue;
-        };
-        if p.join("state.json").exists() && best.as_ref().is_none_or(|(_, b)| n > *b) {
-            best = Some((p, n));
-        }
-    }
-    Ok(best)
+    Ok(checkpoint_epochs(run)?
+        .into_iter()
+        .rev()
+        .find(|(_, p)| p.join("state.json").exists())
+        .map(|(n, p)| (p, n)))
 }
 
 fn save_checkpoint(
@@ -418,19 +416,10 @@ fn save_checkpoint(
         .map_err(|e| anyhow::anyhow!("{}: cannot write: {e:?}", opt.display()))?;
     write_json(&dir.join("state.json"), &CheckpointState { epochs_done })?;
     // Older checkpoints beyond `keep_checkpoints`.
-    let mut all: Vec<usize> = std::fs::read_dir(run.checkpoints())?
-        .filter_map(|e| e.ok())
-        .filter_map(|e| {
-            e.file_name()
-                .to_str()
-                .and_then(|n| n.strip_prefix("epoch-"))
-                .and_then(|n| n.parse().ok())
-        })
-        .collect();
-    all.sort_unstable();
+    let all = checkpoint_epochs(run)?;
     let drop = all.len().saturating_sub(cfg.keep_checkpoints);
-    for n in &all[..drop] {
-        let _ = std::fs::remove_dir_all(checkpoint_dir(run, *n));
+    for (_, p) in &all[..drop] {
+        let _ = std::fs::remove_dir_all(p);
     }
     Ok(())
 }
