@@ -24,6 +24,12 @@ pub struct Experiment {
     /// TactX training (`tactx train`).
     #[serde(default)]
     pub train: Option<crate::train::TrainConfig>,
+    /// Representation evaluation (`tactx evaluate`, `tactx reproduce`); defaults when absent.
+    #[serde(default)]
+    pub evaluate: Option<crate::eval::EvalConfig>,
+    /// The representation study (`tactx reproduce`); defaults when absent.
+    #[serde(default)]
+    pub reproduce: Option<crate::reproduce::ReproduceConfig>,
 }
 
 /// The extent of the grasp survey.
@@ -80,6 +86,10 @@ impl Experiment {
         if let Some(t) = &exp.train {
             t.validate()
                 .with_context(|| format!("{}: [train]", path.display()))?;
+        }
+        if let Some(e) = &exp.evaluate {
+            e.validate()
+                .with_context(|| format!("{}: [evaluate]", path.display()))?;
         }
         Ok(exp)
     }

@@ -12,11 +12,13 @@
 
 pub mod assets;
 pub mod dataset;
+pub mod eval;
 pub mod experiment;
 pub mod figures;
 pub mod grasp;
 pub mod probe;
 #[cfg(feature = "rerun")]
 pub mod recording;
+pub mod reproduce;
 pub mod sensors;
 pub mod train;

@@ -66,6 +66,60 @@ enum Command {
     /// on its own) and write the posterior means with their sensor, finger, pair dataset,
     /// trajectory, frame, object, split and contact label as one safetensors file.
     Encode(EncodeArgs),
+    /// Evaluate a finished training run on frozen posterior means (the paper's Sections 4.1
+    /// to 4.3): positive-pair cosine, the linear sensor-identity probe, transitive D-F
+    /// alignment, object classification self and cross sensor, self- and cross-
+    /// reconstruction, and t-SNE, each for the trained encoders and for the untrained ones.
+    ///
+    /// Writes RUN/eval/evaluation.json, figures (cosines.png, tsne.png, reconstruction.png)
+    /// and RUN/eval/evaluation.rrd.
+    Evaluate(EvaluateArgs),
+    /// The paper's whole representation study from one preset: generate the paired dataset,
+    /// train the four objective variants and the transitive-test models, evaluate them, and
+    /// write OUT/report.md, OUT/report.json, OUT/figures/*.png and OUT/report.rrd with our
+    /// numbers beside the paper's.
+    ///
+    /// Resumable: finished stages are skipped on a rerun, and an interrupted stage restarts
+    /// from its last durable state.
+    Reproduce(ReproduceArgs),
+}
+
+#[derive(Debug, Args)]
+struct EvaluateArgs {
+    /// Training run folder (finished: its encoders/ and model.safetensors exist).
+    #[arg(long)]
+    run: PathBuf,
+    /// Dataset folder [default: the one recorded in RUN/run.json].
+    #[arg(long)]
+    dataset: Option<PathBuf>,
+    /// Preset whose [evaluate] section sets the evaluation [default: its defaults].
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Output folder [default: RUN/eval].
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// burn backend [default: the run's].
+    #[arg(long, value_enum)]
+    backend: Option<tactx::train::Backend>,
+}
+
+#[derive(Debug, Args)]
+struct ReproduceArgs {
+    /// Experiment preset (TOML) with [dataset] and [train] sections.
+    #[arg(long, default_value = "experiments/ci.toml")]
+    config: PathBuf,
+    /// Output folder (dataset, runs, report); a rerun into it resumes.
+    #[arg(long, default_value = "out/reproduce")]
+    out: PathBuf,
+    /// Asset folder [default: the repository's assets/].
+    #[arg(long)]
+    assets: Option<PathBuf>,
+    /// burn backend.
+    #[arg(long, value_enum, default_value = "flex")]
+    backend: tactx::train::Backend,
+    /// Worker threads [default: all cores].
+    #[arg(long)]
+    threads: Option<usize>,
 }
 
 #[derive(Debug, Args)]
@@ -249,6 +303,8 @@ fn main() -> ExitCode {
         Command::View(args) => run_view(args),
         Command::Train(args) => run_train(args),
         Command::Encode(args) => run_encode(args),
+        Command::Evaluate(args) => run_evaluate(args),
+        Command::Reproduce(args) => run_reproduce(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -466,7 +522,7 @@ fn run_encode(args: EncodeArgs) -> Result<()> {
     let device = args.backend.device()?;
     let encoders = tactx::train::encode::load_encoders(&args.checkpoint, &device)?;
     let ds = tactx::dataset::manifest::Dataset::open(&args.dataset)?;
-    let latents = tactx::train::encode::encode_dataset(&encoders, &ds, args.batch)?;
+    let latents = tactx::train::encode::encode_dataset(&encoders, &ds, args.batch, false)?;
     let mut objects: Vec<(usize, String)> = ds
         .manifest
         .trajectories
@@ -490,6 +546,99 @@ fn run_encode(args: EncodeArgs) -> Result<()> {
         latents.len(),
         latents.dim,
         args.out.display()
+    );
+    Ok(())
+}
+
+fn opt(v: Option<f64>, percent: bool) -> String {
+    match v {
+        Some(x) if percent => format!("{:.1}%", 100.0 * x),
+        Some(x) => format!("{x:.3}"),
+        None => "n/a".into(),
+    }
+}
+
+fn run_evaluate(args: EvaluateArgs) -> Result<()> {
+    let cfg = match &args.config {
+        Some(p) => tactx::experiment::Experiment::load(p)?
+            .evaluate
+            .unwrap_or_default(),
+        None => tactx::eval::EvalConfig::default(),
+    };
+    let e = tactx::eval::evaluate_run(
+        &args.run,
+        &cfg,
+        &tactx::eval::EvalOptions {
+            dataset: args.dataset,
+            out: args.out.clone(),
+            backend: args.backend,
+        },
+    )?;
+    println!(
+        "{:<10} {:>7} {:>7} {:>7} {:>8} {:>10} {:>8} {:>8}",
+        "model", "D-E", "E-F", "F-D", "probe", "transitive", "obj self", "obj cross"
+    );
+    for (name, m) in [("untrained", &e.untrained), ("trained", &e.trained)] {
+        let pc = |k: &str| opt(m.pair_cosine[k].mean, false);
+        println!(
+            "{:<10} {:>7} {:>7} {:>7} {:>8} {:>10} {:>8} {:>8}",
+            name,
+            pc("D_DE"),
+            pc("D_EF"),
+            pc("D_FD"),
+            opt(m.sensor_probe.as_ref().map(|s| s.accuracy), true),
+            opt(m.transitive.mean, false),
+            opt(m.objects.mean_self, true),
+            opt(m.objects.mean_cross, true)
+        );
+        for n in &m.notes {
+            println!("  note: {n}");
+        }
+    }
+    let out = args.out.unwrap_or_else(|| tactx::eval::eval_dir(&args.run));
+    println!(
+        "evaluated {} ({}) into {} in {:.1} s",
+        args.run.display(),
+        e.objective.name(),
+        out.display(),
+        e.seconds
+    );
+    Ok(())
+}
+
+fn run_reproduce(args: ReproduceArgs) -> Result<()> {
+    if let Some(n) = args.threads {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .context("--threads")?;
+    }
+    let start = std::time::Instant::now();
+    let report = tactx::reproduce::reproduce(
+        &args.config,
+        &args.out,
+        &tactx::reproduce::ReproduceOptions {
+            assets: AssetPaths::new(args.assets.clone().unwrap_or_else(default_dir)),
+            backend: args.backend,
+            progress: true,
+        },
+    )?;
+    println!();
+    for c in &report.checks {
+        let mark = match c.holds {
+            Some(true) => "holds",
+            Some(false) => "does not hold",
+            None => "not judged",
+        };
+        println!(
+            "[{mark}] {}\n    ours: {}\n    paper: {}",
+            c.claim, c.ours, c.paper
+        );
+    }
+    println!(
+        "report: {} ({:.1} s)",
+        args.out.join("report.md").display(),
+        start.elapsed().as_secs_f64()
     );
     Ok(())
 }

@@ -230,6 +230,24 @@ impl DeployedEncoder {
         })
     }
 
+    /// An encoder held in memory (e.g. an untrained model's) with its architecture and
+    /// normalization, as deployment would load it.
+    pub fn from_parts(
+        kind: SensorKind,
+        config: ModelConfig,
+        norm: Normalization,
+        encoder: SensorEncoder,
+        device: &Device,
+    ) -> Self {
+        Self {
+            kind,
+            config,
+            norm,
+            encoder,
+            device: device.clone(),
+        }
+    }
+
     /// Posterior means (the deterministic latent used downstream), one row per observation.
     /// An observation of another sensor is an error.
     pub fn encode(&self, obs: &[&Observation]) -> Result<Vec<Vec<f32>>> {

@@ -67,12 +67,14 @@ pub fn load_encoders(run: &Path, device: &burn::tensor::Device) -> Result<Vec<De
     Ok(encoders)
 }
 
-/// Encodes every frame of every trajectory of `dataset` (both fingers, the right one after
-/// the load-time rotation), `batch` frames at a time.
+/// Encodes every frame (or, with `contact_only`, every contact-gated frame) of every
+/// trajectory of `dataset` (both fingers, the right one after the load-time rotation),
+/// `batch` frames at a time.
 pub fn encode_dataset(
     encoders: &[DeployedEncoder],
     dataset: &Dataset,
     batch: usize,
+    contact_only: bool,
 ) -> Result<Latents> {
     let mut out = Latents {
         dim: encoders[0].config.latent_dim,
@@ -81,16 +83,19 @@ pub fn encode_dataset(
     let by_kind = |k: SensorKind| &encoders[sensor_index(k)];
     for (k, t) in dataset.manifest.trajectories.iter().enumerate() {
         let shard = dataset.shard(k)?;
-        let frames = t.time.len();
-        let pairs: Vec<_> = (0..frames)
-            .map(|f| dataset.aligned_pair(&shard, f))
+        let frames: Vec<usize> = (0..t.time.len())
+            .filter(|&f| !contact_only || t.contact[f] != 0)
+            .collect();
+        let pairs: Vec<_> = frames
+            .iter()
+            .map(|&f| dataset.aligned_pair(&shard, f))
             .collect();
         for (side, kind) in [t.left, t.right].into_iter().enumerate() {
             let enc = by_kind(kind);
-            for start in (0..frames).step_by(batch.max(1)) {
-                let end = (start + batch.max(1)).min(frames);
+            for start in (0..frames.len()).step_by(batch.max(1)) {
+                let end = (start + batch.max(1)).min(frames.len());
                 let obs: Vec<_> = pairs[start..end].iter().map(|p| &p[side]).collect();
-                for (f, row) in (start..end).zip(enc.encode(&obs)?) {
+                for (&f, row) in frames[start..end].iter().zip(enc.encode(&obs)?) {
                     out.mu.extend_from_slice(&row);
                     out.sensor.push(sensor_index(kind) as u8);
                     out.side.push(side as u8);

@@ -59,7 +59,7 @@ pub fn pair_cosine(a: Tensor<2>, b: Tensor<2>) -> Tensor<2> {
 }
 
 /// Which objective trains the model (the paper's comparison of Section 4).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Objective {
     /// Full TactX: reconstruction + alpha(t) NT-Xent + beta(t) KL.

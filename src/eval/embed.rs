@@ -1,0 +1,130 @@
+//! Low-dimensional views of latents: 2-D t-SNE (bhtsne's Barnes-Hut t-SNE) for the figures,
+//! and 3-D PCA (nalgebra's symmetric eigendecomposition) for the rerun point cloud.
+
+use nalgebra::{DMatrix, SymmetricEigen};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use serde::{Deserialize, Serialize};
+
+/// t-SNE settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TsneConfig {
+    /// Points embedded at most (evenly spaced over the rows when there are more).
+    #[serde(default = "default_points")]
+    pub points: usize,
+    /// Perplexity (lowered to (n - 1) / 3 for small sets, as t-SNE requires).
+    #[serde(default = "default_perplexity")]
+    pub perplexity: f32,
+    /// Gradient-descent epochs.
+    #[serde(default = "default_epochs")]
+    pub epochs: usize,
+    /// Barnes-Hut accuracy parameter theta.
+    #[serde(default = "default_theta")]
+    pub theta: f32,
+}
+
+fn default_points() -> usize {
+    1500
+}
+fn default_perplexity() -> f32 {
+    30.0
+}
+fn default_epochs() -> usize {
+    1000
+}
+fn default_theta() -> f32 {
+    0.5
+}
+
+impl Default for TsneConfig {
+    fn default() -> Self {
+        Self {
+            points: default_points(),
+            perplexity: default_perplexity(),
+            epochs: default_epochs(),
+            theta: default_theta(),
+        }
+    }
+}
+
+/// At most `max` indices evenly spaced over `0..n`.
+pub fn evenly_spaced(n: usize, max: usize) -> Vec<usize> {
+    if n <= max {
+        (0..n).collect()
+    } else {
+        (0..max).map(|k| k * n / max).collect()
+    }
+}
+
+/// Euclidean distance.
+fn euclidean(a: &&[f32], b: &&[f32]) -> f32 {
+    a.iter()
+        .zip(b.iter())
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<f32>()
+        .sqrt()
+}
+
+/// 2-D Barnes-Hut t-SNE of `rows`, started from a seeded Gaussian (sd 1e-4, as the original
+/// algorithm) so a seed gives the same picture. Fewer than 8 rows give no embedding.
+pub fn tsne_2d(rows: &[&[f32]], cfg: TsneConfig, seed: u64) -> Option<Vec<[f32; 2]>> {
+    let n = rows.len();
+    if n < 8 {
+        return None;
+    }
+    let perplexity = cfg.perplexity.min((n - 1) as f32 / 3.0 - 1e-3).max(1.0);
+    let mut r = ChaCha8Rng::seed_from_u64(seed ^ 0x75e5);
+    let normal = Normal::new(0.0f32, 1e-4).expect("valid normal");
+    let init: Vec<f32> = (0..2 * n).map(|_| normal.sample(&mut r)).collect();
+    let mut tsne: bhtsne::tSNE<f32, &[f32]> = bhtsne::tSNE::new(rows);
+    tsne.perplexity(perplexity)
+        .epochs(cfg.epochs)
+        .initial_embedding(init)
+        .barnes_hut(cfg.theta, euclidean);
+    let y = tsne.embedding();
+    Some(y.chunks(2).map(|c| [c[0], c[1]]).collect())
+}
+
+/// Projection of `rows` (each of length d) on their first three principal axes (fewer axes
+/// than three leave zeros).
+pub fn pca_3d(rows: &[&[f32]]) -> Vec<[f32; 3]> {
+    let n = rows.len();
+    let d = rows.first().map_or(0, |r| r.len());
+    if n == 0 || d == 0 {
+        return vec![[0.0; 3]; n];
+    }
+    let mut mean = vec![0f64; d];
+    for r in rows {
+        for (m, v) in mean.iter_mut().zip(r.iter()) {
+            *m += *v as f64 / n as f64;
+        }
+    }
+    let x = DMatrix::from_fn(n, d, |i, j| rows[i][j] as f64 - mean[j]);
+    let cov = x.transpose() * &x / (n.max(2) - 1) as f64;
+    let eig = SymmetricEigen::new(cov);
+    let mut order: Vec<usize> = (0..d).collect();
+    order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
+    (0..n)
+        .map(|i| {
+            let mut p = [0f32; 3];
+            for (k, &axis) in order.iter().take(3).enumerate() {
+                let v = eig.eigenvectors.column(axis);
+                // Sign fixed so the largest-magnitude loading is positive: the same latents
+                // always give the same picture.
+                let s = if v
+                    .iter()
+                    .fold(0f64, |m, x| if x.abs() > m.abs() { *x } else { m })
+                    < 0.0
+                {
+                    -1.0
+                } else {
+                    1.0
+                };
+                p[k] = (s * (0..d).map(|j| x[(i, j)] * v[j]).sum::<f64>()) as f32;
+            }
+            p
+        })
+        .collect()
+}
