@@ -120,6 +120,9 @@ struct ReproduceArgs {
     /// Worker threads [default: all cores].
     #[arg(long)]
     threads: Option<usize>,
+    /// Training seeds, overriding `reproduce.seeds` (e.g. 1,2,3 for mean and spread).
+    #[arg(long, value_delimiter = ',')]
+    seeds: Option<Vec<u64>>,
 }
 
 #[derive(Debug, Args)]
@@ -621,6 +624,7 @@ fn run_reproduce(args: ReproduceArgs) -> Result<()> {
             assets: AssetPaths::new(args.assets.clone().unwrap_or_else(default_dir)),
             backend: args.backend,
             progress: true,
+            seeds: args.seeds,
         },
     )?;
     println!();

@@ -79,6 +79,8 @@ pub struct ReproduceOptions {
     pub backend: Backend,
     /// Progress bars and per-stage lines on the terminal.
     pub progress: bool,
+    /// Seeds overriding `reproduce.seeds`.
+    pub seeds: Option<Vec<u64>>,
 }
 
 /// Wall time of one stage of this invocation.
@@ -368,7 +370,10 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
         );
     }
     let ecfg = exp.evaluate.clone().unwrap_or_default();
-    let seeds = seeds_of(&exp);
+    let seeds = opts.seeds.clone().unwrap_or_else(|| seeds_of(&exp));
+    if seeds.is_empty() {
+        bail!("no training seed given");
+    }
     let say = |s: String| {
         if opts.progress {
             println!("{s}");
@@ -451,6 +456,12 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
                 PairDataset::ALL.to_vec()
             };
             cfg.validate()?;
+            // An evaluation of an earlier state of this run no longer holds.
+            let stale = eval::eval_dir(&run).join("evaluation.json");
+            if stale.exists() {
+                std::fs::remove_file(&stale)
+                    .with_context(|| format!("{}: cannot remove", stale.display()))?;
+            }
             say(format!("train {label}"));
             let s = crate::train::trainer::train(
                 &cfg,

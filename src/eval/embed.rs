@@ -128,3 +128,74 @@ pub fn pca_3d(rows: &[&[f32]]) -> Vec<[f32; 3]> {
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::Rng;
+
+    #[test]
+    fn pca_finds_the_axis_of_largest_variance() {
+        let mut r = ChaCha8Rng::seed_from_u64(1);
+        let data: Vec<Vec<f32>> = (0..200)
+            .map(|k| {
+                let t = k as f32 / 20.0 - 5.0;
+                vec![
+                    0.01 * r.random_range(-1.0..1.0f32),
+                    t,
+                    0.3 * r.random_range(-1.0..1.0f32),
+                ]
+            })
+            .collect();
+        let rows: Vec<&[f32]> = data.iter().map(Vec::as_slice).collect();
+        let p = pca_3d(&rows);
+        // First axis is the second coordinate, centred (up to the fixed sign).
+        for (k, q) in p.iter().enumerate() {
+            assert!(
+                (q[0].abs() - (data[k][1] - (-0.025)).abs()).abs() < 0.05,
+                "{q:?}"
+            );
+        }
+        let var = |a: usize| p.iter().map(|q| q[a] * q[a]).sum::<f32>();
+        assert!(var(0) > var(1) && var(1) > var(2));
+        assert_eq!(pca_3d(&rows), p, "deterministic");
+    }
+
+    #[test]
+    fn tsne_keeps_separated_clusters_apart_and_repeats_for_a_seed() {
+        let mut r = ChaCha8Rng::seed_from_u64(2);
+        let data: Vec<Vec<f32>> = (0..60)
+            .map(|k| {
+                let c = if k < 30 { 0.0 } else { 10.0 };
+                (0..5).map(|_| c + r.random_range(-1.0..1.0f32)).collect()
+            })
+            .collect();
+        let rows: Vec<&[f32]> = data.iter().map(Vec::as_slice).collect();
+        let cfg = TsneConfig {
+            points: 60,
+            perplexity: 10.0,
+            epochs: 300,
+            theta: 0.5,
+        };
+        let y = tsne_2d(&rows, cfg, 4).unwrap();
+        let centre = |s: &[[f32; 2]]| {
+            let n = s.len() as f32;
+            [
+                s.iter().map(|p| p[0]).sum::<f32>() / n,
+                s.iter().map(|p| p[1]).sum::<f32>() / n,
+            ]
+        };
+        let (a, b) = (centre(&y[..30]), centre(&y[30..]));
+        let spread = |s: &[[f32; 2]], c: [f32; 2]| {
+            s.iter()
+                .map(|p| ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2)).sqrt())
+                .fold(0f32, f32::max)
+        };
+        let gap = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
+        assert!(
+            gap > spread(&y[..30], a) && gap > spread(&y[30..], b),
+            "{y:?}"
+        );
+        assert!(tsne_2d(&rows[..5], cfg, 4).is_none());
+    }
+}

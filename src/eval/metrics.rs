@@ -420,3 +420,191 @@ pub fn object_classification(l: &Latents, cfg: ClassifierConfig) -> ObjectScores
     );
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// Latents of `traj` trajectories per pair dataset (every other one in validation), each
+    /// of `frames` contact frames, both sensors of the pair: row = f(sensor, trajectory,
+    /// frame, object) with the object cycling over `objects`.
+    fn synth(
+        traj: usize,
+        frames: usize,
+        objects: u32,
+        dim: usize,
+        mut f: impl FnMut(u8, u64, u32, u32) -> Vec<f32>,
+    ) -> Latents {
+        let mut l = Latents {
+            dim,
+            ..Default::default()
+        };
+        let mut id = 0u64;
+        for pair in 0..3u8 {
+            for t in 0..traj {
+                let object = (t as u32 / 2) % objects;
+                for (side, sensor) in PAIR_SENSORS[pair as usize].into_iter().enumerate() {
+                    for frame in 0..frames as u32 {
+                        l.mu.extend(f(sensor, id, frame, object));
+                        l.sensor.push(sensor);
+                        l.side.push(side as u8);
+                        l.pair.push(pair);
+                        l.trajectory.push(id);
+                        l.frame.push(frame);
+                        l.object.push(object);
+                        l.split.push((t % 2) as u8);
+                        l.contact.push(1);
+                    }
+                }
+                id += 1;
+            }
+        }
+        l
+    }
+
+    /// A contact's latent that depends on the contact alone (trajectory, frame), not on the
+    /// sensor: perfectly aligned pairs.
+    fn contact_code(t: u64, f: u32, dim: usize) -> Vec<f32> {
+        let mut r = ChaCha8Rng::seed_from_u64(t * 1000 + f as u64);
+        (0..dim).map(|_| r.random_range(-1.0..1.0)).collect()
+    }
+
+    #[test]
+    fn cosine_of_known_vectors() {
+        assert!((cosine(&[1.0, 0.0], &[2.0, 0.0]) - 1.0).abs() < 1e-6);
+        assert!((cosine(&[1.0, 0.0], &[0.0, 3.0])).abs() < 1e-6);
+        assert!((cosine(&[1.0, 1.0], &[-1.0, -1.0]) + 1.0).abs() < 1e-6);
+        assert_eq!(cosine(&[0.0, 0.0], &[1.0, 0.0]), 0.0);
+    }
+
+    #[test]
+    fn identical_paired_latents_give_cosine_one_and_transitive_one() {
+        // D-E and E-F trajectories share ids' contact codes through a common "contact":
+        // the E-F pair's contact also occurs in D-E, so retrieval finds it exactly.
+        let mut l = synth(6, 5, 3, 8, |_, t, f, _| contact_code(t % 6, f, 8));
+        for pair in 0..3u8 {
+            let c = pair_cosines(&l, pair, VAL);
+            assert_eq!(c.len(), 3 * 5);
+            assert!(c.iter().all(|v| (v - 1.0).abs() < 1e-6), "{c:?}");
+        }
+        let t = transitive_cosines(&l, VAL).unwrap();
+        assert_eq!(t.len(), 15);
+        assert!(t.iter().all(|v| (v - 1.0).abs() < 1e-6), "{t:?}");
+        // Flipping the F latents gives -1 for the pairs with F and for the transitive path.
+        for i in 0..l.len() {
+            if l.sensor[i] == 2 {
+                let d = l.dim;
+                l.mu[i * d..(i + 1) * d].iter_mut().for_each(|x| *x = -*x);
+            }
+        }
+        assert!(
+            pair_cosines(&l, 1, VAL)
+                .iter()
+                .all(|v| (v + 1.0).abs() < 1e-6)
+        );
+        assert!(
+            pair_cosines(&l, 0, VAL)
+                .iter()
+                .all(|v| (v - 1.0).abs() < 1e-6)
+        );
+        let t = transitive_cosines(&l, VAL).unwrap();
+        assert!(t.iter().all(|v| (v + 1.0).abs() < 1e-6), "{t:?}");
+    }
+
+    #[test]
+    fn unrelated_latents_give_a_transitive_cosine_near_zero() {
+        let mut r = ChaCha8Rng::seed_from_u64(3);
+        let l = synth(20, 10, 3, 16, |_, _, _, _| {
+            (0..16).map(|_| r.random_range(-1.0..1.0)).collect()
+        });
+        let t = transitive_cosines(&l, VAL).unwrap();
+        assert!(mean(&t).abs() < 0.1, "{}", mean(&t));
+        assert!(mean(&pair_cosines(&l, 0, VAL)).abs() < 0.1);
+    }
+
+    #[test]
+    fn the_sensor_probe_reads_a_sensor_code_and_not_noise() {
+        let mut r = ChaCha8Rng::seed_from_u64(5);
+        let mut noise = move || -> Vec<f32> { (0..8).map(|_| r.random_range(-1.0..1.0)).collect() };
+        // Sensor id written into one coordinate among noise.
+        let coded = synth(20, 10, 3, 8, |s, _, _, _| {
+            let mut v = noise();
+            v[3] = 2.0 * s as f32;
+            v
+        });
+        let p = sensor_probe(&coded, ClassifierConfig::default()).unwrap();
+        assert!(p.accuracy > 0.98, "{p:?}");
+        assert_eq!(p.classes, 3);
+        assert!((p.chance - 1.0 / 3.0).abs() < 1e-12);
+        // Balanced: the same number of rows of each sensor.
+        assert_eq!(p.test % 3, 0);
+        let mut r = ChaCha8Rng::seed_from_u64(6);
+        let random = synth(20, 10, 3, 8, |_, _, _, _| {
+            (0..8).map(|_| r.random_range(-1.0..1.0)).collect()
+        });
+        let p = sensor_probe(&random, ClassifierConfig::default()).unwrap();
+        assert!((0.25..0.42).contains(&p.accuracy), "{p:?}");
+    }
+
+    #[test]
+    fn object_classifiers_transfer_only_through_an_aligned_code() {
+        // Object written into the latent the same way for every sensor: self and cross
+        // classification both near perfect.
+        let mut r = ChaCha8Rng::seed_from_u64(7);
+        let shared = synth(24, 6, 4, 6, |_, _, _, o| {
+            let mut v: Vec<f32> = (0..6).map(|_| r.random_range(-0.2..0.2)).collect();
+            v[o as usize] += 1.0;
+            v
+        });
+        let s = object_classification(&shared, ClassifierConfig::default());
+        assert!(s.mean_self.unwrap() > 0.95, "{s:?}");
+        assert!(s.mean_cross.unwrap() > 0.95, "{s:?}");
+        assert!(s.notes.is_empty());
+        // Each sensor writes the object on its own coordinates: self still works, cross
+        // falls to chance or below.
+        let mut r = ChaCha8Rng::seed_from_u64(8);
+        let private = synth(24, 6, 4, 12, |sensor, _, _, o| {
+            let mut v: Vec<f32> = (0..12).map(|_| r.random_range(-0.2..0.2)).collect();
+            v[(4 * sensor as u32 + o) as usize] += 1.0;
+            v
+        });
+        let s = object_classification(&private, ClassifierConfig::default());
+        assert!(s.mean_self.unwrap() > 0.95, "{s:?}");
+        assert!(s.mean_cross.unwrap() < 0.45, "{s:?}");
+        let c = s.cross[0][1].as_ref().unwrap();
+        assert_eq!((c.classes, c.chance), (4, 0.25));
+    }
+
+    #[test]
+    fn nearest_by_cosine_ignores_norms() {
+        let db: Vec<&[f32]> = vec![&[10.0, 0.0], &[0.0, 0.1], &[-1.0, -1.0]];
+        let q: Vec<&[f32]> = vec![&[0.0, 5.0], &[1.0, 0.01], &[-0.1, -0.12]];
+        assert_eq!(nearest_by_cosine(&db, &q).unwrap(), vec![1, 0, 2]);
+        assert!(nearest_by_cosine(&[], &q).is_err());
+        assert!(nearest_by_cosine(&db, &[]).unwrap().is_empty());
+    }
+
+    #[test]
+    fn balancing_keeps_the_smallest_class_count() {
+        let rows: Vec<usize> = (0..10).collect();
+        let b = balanced(&rows, |i| if i < 7 { 0 } else { 1 });
+        assert_eq!(b.len(), 6);
+        assert_eq!(b.iter().filter(|&&i| i >= 7).count(), 3);
+    }
+
+    #[test]
+    fn a_classifier_of_one_class_is_an_error() {
+        let l = synth(4, 3, 1, 4, |_, t, f, _| contact_code(t, f, 4));
+        let rows = contact_rows(&l, TRAIN, Some(0));
+        let y = vec![0; rows.len()];
+        let e = Classifier::fit(&l, &rows, &y, ClassifierConfig::default())
+            .err()
+            .unwrap();
+        assert!(e.to_string().contains("at least two classes"), "{e}");
+        let s = object_classification(&l, ClassifierConfig::default());
+        assert_eq!(s.notes.len(), 3);
+        assert_eq!(s.mean_self, None);
+    }
+}

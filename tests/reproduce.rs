@@ -1,0 +1,275 @@
+//! `tactx reproduce` and `tactx evaluate` end to end at tiny scale: the report's structure,
+//! its numbers finite and in range, figures that decode, a rerun that skips every finished
+//! stage, an interrupted stage that restarts to the same numbers, and clear refusals.
+
+mod common;
+use common::{err_line, ok};
+
+use std::path::Path;
+use std::process::Command;
+
+use serde_json::Value;
+
+/// Two seeds so every number gets a mean and a spread; two epochs of a tiny network.
+const PRESET: &str = r#"
+seed = 11
+[protocol]
+frame_rate = 30.0
+[grasp]
+episodes_per_indentor = 1
+[dataset]
+trajectories_per_config = 4
+val_fraction = 0.4
+indentors = ["small_ball", "square", "cylinder"]
+
+[train]
+epochs = 2
+batch_size = 16
+learning_rate = 1e-3
+checkpoint_every = 1
+
+[train.loss]
+beta_warmup_epochs = 1
+alpha_warmup_epochs = 1
+temperature = 0.1
+
+[train.model]
+feature_dim = 32
+daimon_resolution = 28
+daimon_stem = 4
+daimon_widths = [4, 8]
+daimon_blocks = [1, 1]
+daimon_decoder = [8, 4]
+eflesh_hidden = [16, 32]
+flexitac_widths = [4, 8]
+
+[evaluate]
+recon_objects = ["small_ball", "square"]
+
+[evaluate.tsne]
+points = 200
+epochs = 250
+
+[reproduce]
+seeds = [1, 2]
+transitive_variants = ["tactx", "recon_only", "l2_align"]
+"#;
+
+fn exe() -> &'static str {
+    env!("CARGO_BIN_EXE_tactx")
+}
+
+fn assets() -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("assets")
+        .display()
+        .to_string()
+}
+
+fn reproduce(preset: &Path, out: &Path) -> std::process::Output {
+    Command::new(exe())
+        .args(["reproduce", "--config", preset.to_str().unwrap()])
+        .args(["--out", out.to_str().unwrap(), "--assets", &assets()])
+        .output()
+        .unwrap()
+}
+
+fn read(path: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// Asserts `v` is null or a finite number in [lo, hi].
+fn in_range(v: &Value, lo: f64, hi: f64, what: &str) {
+    if v.is_null() {
+        return;
+    }
+    let x = v.as_f64().unwrap_or_else(|| panic!("{what}: {v}"));
+    assert!(x.is_finite() && (lo..=hi).contains(&x), "{what}: {x}");
+}
+
+fn stat(v: &Value, lo: f64, hi: f64, what: &str, seeds: u64) {
+    in_range(&v["mean"], lo, hi, what);
+    in_range(&v["std"], 0.0, hi - lo, what);
+    assert!(v["n"].as_u64().unwrap() <= seeds, "{what}");
+}
+
+fn png(path: &Path) {
+    let img = image::open(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .to_rgb8();
+    let mut colours: Vec<_> = img.pixels().map(|p| p.0).collect();
+    colours.sort_unstable();
+    colours.dedup();
+    assert!(colours.len() > 8, "{}: nearly blank", path.display());
+}
+
+#[test]
+fn reproduce_writes_a_complete_report_and_resumes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let preset = tmp.path().join("tiny.toml");
+    std::fs::write(&preset, PRESET).unwrap();
+    let out = tmp.path().join("study");
+    let stdout = ok(&reproduce(&preset, &out));
+    assert!(stdout.contains("report:"), "{stdout}");
+
+    let r = read(&out.join("report.json"));
+    assert_eq!(r["format"], "tactx-report/1");
+    assert_eq!(r["seeds"], serde_json::json!([1, 2]));
+    assert_eq!(r["preset_sha256"].as_str().unwrap().len(), 64);
+    let variants = r["variants"].as_array().unwrap();
+    let names: Vec<&str> = variants
+        .iter()
+        .map(|v| v["objective"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        ["tactx", "recon_only", "contrastive_only", "l2_align"]
+    );
+    for v in variants.iter().chain(std::iter::once(&r["untrained"])) {
+        let s = if v.get("summary").is_some() {
+            &v["summary"]
+        } else {
+            v
+        };
+        for p in ["D_DE", "D_EF", "D_FD"] {
+            stat(&s["pair_cosine"][p], -1.0, 1.0, p, 2);
+            assert_eq!(s["pair_cosine"][p]["n"], 2, "{p}: both seeds");
+        }
+        stat(&s["pair_cosine_mean"], -1.0, 1.0, "pair cosine", 2);
+        stat(&s["sensor_probe"], 0.0, 1.0, "probe", 2);
+        assert_eq!(s["sensor_probe"]["n"], 2);
+        stat(&s["transitive"], -1.0, 1.0, "transitive", 2);
+        stat(&s["object_self"], 0.0, 1.0, "object self", 2);
+        stat(&s["object_cross"], 0.0, 1.0, "object cross", 2);
+        stat(&s["recon_self"], 0.0, 100.0, "recon self", 2);
+        stat(&s["recon_cross"], 0.0, 100.0, "recon cross", 2);
+    }
+    // Transitive models exist for three variants only; contrastive-only has no decoders.
+    let by = |name: &str| variants.iter().find(|v| v["objective"] == name).unwrap();
+    assert_eq!(by("tactx")["summary"]["transitive"]["n"], 2);
+    assert_eq!(by("contrastive_only")["summary"]["transitive"]["n"], 0);
+    assert_eq!(by("contrastive_only")["summary"]["recon_self"]["n"], 0);
+    assert_eq!(by("tactx")["summary"]["recon_self"]["n"], 2);
+    assert_eq!(by("tactx")["paper"]["sensor_probe"], 0.475);
+    assert_eq!(by("recon_only")["paper"]["transitive"], 0.626);
+    assert_eq!(by("tactx")["runs"].as_array().unwrap().len(), 4);
+
+    let checks = r["checks"].as_array().unwrap();
+    assert_eq!(checks.len(), 5);
+    for c in checks {
+        assert!(c["claim"].is_string() && c["paper"].is_string() && c["ours"].is_string());
+        assert!(c["holds"].is_boolean(), "every variant ran: {c}");
+    }
+
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    for needle in [
+        "## 4.1 Sensor-identity probe",
+        "## 4.2 Transitive",
+        "## 4.3 Object classification",
+        "| tactx |",
+        "47.5%",
+        "0.928",
+        "60.8%",
+        "±",
+        "figures/tsne.png",
+    ] {
+        assert!(md.contains(needle), "report.md lacks {needle:?}:\n{md}");
+    }
+    for f in [
+        "alignment",
+        "cosine-distributions",
+        "transitive",
+        "sensor-probe",
+        "objects",
+        "tsne",
+        "reconstruction-tactx",
+        "reconstruction-l2_align",
+    ] {
+        png(&out.join("figures").join(format!("{f}.png")));
+    }
+    assert!(
+        !out.join("figures/reconstruction-contrastive_only.png")
+            .exists()
+    );
+    #[cfg(feature = "rerun")]
+    assert!(std::fs::metadata(out.join("report.rrd")).unwrap().len() > 1000);
+
+    // Every stage ran this time.
+    let stages = r["stages"].as_array().unwrap();
+    assert_eq!(stages.len(), 1 + 2 * 2 * 7 + 1);
+    assert!(stages.iter().all(|s| s["skipped"] == false));
+
+    // A rerun skips every finished stage and reports the same numbers.
+    ok(&reproduce(&preset, &out));
+    let again = read(&out.join("report.json"));
+    let skipped: Vec<bool> = again["stages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["skipped"].as_bool().unwrap())
+        .collect();
+    assert!(
+        skipped[..skipped.len() - 1].iter().all(|s| *s),
+        "{skipped:?}"
+    );
+    assert_eq!(again["variants"], r["variants"]);
+
+    // An interrupted run (final model not yet written) and a lost evaluation restart
+    // cleanly, to the same numbers.
+    let run = out.join("runs/seed-2/l2_align");
+    std::fs::remove_file(run.join("model.safetensors")).unwrap();
+    std::fs::remove_dir_all(run.join("encoders")).unwrap();
+    std::fs::remove_file(out.join("runs/seed-1/tactx/eval/evaluation.json")).unwrap();
+    ok(&reproduce(&preset, &out));
+    let third = read(&out.join("report.json"));
+    let redone: Vec<&str> = third["stages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|s| s["skipped"] == false)
+        .map(|s| s["stage"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        redone,
+        [
+            "train runs/seed-2/l2_align",
+            "evaluate runs/seed-1/tactx",
+            "evaluate runs/seed-2/l2_align",
+            "report"
+        ]
+    );
+    assert_eq!(third["variants"], r["variants"]);
+
+    // `tactx evaluate` on one run alone.
+    let alone = tmp.path().join("alone");
+    let stdout = ok(&Command::new(exe())
+        .args(["evaluate", "--run", run.to_str().unwrap()])
+        .args(["--config", preset.to_str().unwrap()])
+        .args(["--out", alone.to_str().unwrap()])
+        .output()
+        .unwrap());
+    assert!(
+        stdout.contains("untrained") && stdout.contains("trained"),
+        "{stdout}"
+    );
+    let e = read(&alone.join("evaluation.json"));
+    assert_eq!(e["format"], "tactx-eval/1");
+    assert_eq!(e["objective"], "l2_align");
+    assert_eq!(e["seed"], 2);
+    for f in ["cosines", "tsne", "reconstruction"] {
+        png(&alone.join(format!("{f}.png")));
+    }
+
+    // Refusals: a study folder of another preset, and a folder that is not a run.
+    let other = tmp.path().join("other.toml");
+    std::fs::write(&other, PRESET.replace("seed = 11", "seed = 12")).unwrap();
+    let e = err_line(&reproduce(&other, &out));
+    assert!(e.contains("another preset"), "{e}");
+    let e = err_line(
+        &Command::new(exe())
+            .args(["evaluate", "--run", tmp.path().to_str().unwrap()])
+            .output()
+            .unwrap(),
+    );
+    assert!(e.contains("not a training run"), "{e}");
+}
