@@ -259,6 +259,10 @@ fn reproduce_writes_a_complete_report_and_resumes() {
     for f in ["cosines", "tsne", "reconstruction"] {
         png(&alone.join(format!("{f}.png")));
     }
+    // Deterministic to the bit, t-SNE included.
+    let study = read(&run.join("eval/evaluation.json"));
+    assert_eq!(e["trained"], study["trained"]);
+    assert_eq!(e["untrained"], study["untrained"]);
 
     // Refusals: a study folder of another preset, and a folder that is not a run.
     let other = tmp.path().join("other.toml");

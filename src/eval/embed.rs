@@ -68,7 +68,9 @@ fn euclidean(a: &&[f32], b: &&[f32]) -> f32 {
 }
 
 /// 2-D Barnes-Hut t-SNE of `rows`, started from a seeded Gaussian (sd 1e-4, as the original
-/// algorithm) so a seed gives the same picture. Fewer than 8 rows give no embedding.
+/// algorithm) and run on one thread (bhtsne's parallel sums otherwise reduce in a
+/// schedule-dependent order), so a seed gives the same picture to the bit. Fewer than 8 rows
+/// give no embedding.
 pub fn tsne_2d(rows: &[&[f32]], cfg: TsneConfig, seed: u64) -> Option<Vec<[f32; 2]>> {
     let n = rows.len();
     if n < 8 {
@@ -78,12 +80,18 @@ pub fn tsne_2d(rows: &[&[f32]], cfg: TsneConfig, seed: u64) -> Option<Vec<[f32; 
     let mut r = ChaCha8Rng::seed_from_u64(seed ^ 0x75e5);
     let normal = Normal::new(0.0f32, 1e-4).expect("valid normal");
     let init: Vec<f32> = (0..2 * n).map(|_| normal.sample(&mut r)).collect();
-    let mut tsne: bhtsne::tSNE<f32, &[f32]> = bhtsne::tSNE::new(rows);
-    tsne.perplexity(perplexity)
-        .epochs(cfg.epochs)
-        .initial_embedding(init)
-        .barnes_hut(cfg.theta, euclidean);
-    let y = tsne.embedding();
+    let run = || {
+        let mut tsne: bhtsne::tSNE<f32, &[f32]> = bhtsne::tSNE::new(rows);
+        tsne.perplexity(perplexity)
+            .epochs(cfg.epochs)
+            .initial_embedding(init)
+            .barnes_hut(cfg.theta, euclidean);
+        tsne.embedding()
+    };
+    let y = match rayon::ThreadPoolBuilder::new().num_threads(1).build() {
+        Ok(pool) => pool.install(run),
+        Err(_) => run(),
+    };
     Some(y.chunks(2).map(|c| [c[0], c[1]]).collect())
 }
 
@@ -195,6 +203,11 @@ mod tests {
         assert!(
             gap > spread(&y[..30], a) && gap > spread(&y[30..], b),
             "{y:?}"
+        );
+        assert_eq!(
+            tsne_2d(&rows, cfg, 4).unwrap(),
+            y,
+            "the same seed, the same picture"
         );
         assert!(tsne_2d(&rows[..5], cfg, 4).is_none());
     }
