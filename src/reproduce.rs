@@ -83,15 +83,51 @@ pub struct ReproduceOptions {
     pub seeds: Option<Vec<u64>>,
 }
 
-/// Wall time of one stage of this invocation.
+/// Wall time of one stage.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StageTime {
     /// `generate`, `train <run>`, `evaluate <run>` or `report`.
     pub stage: String,
-    /// Seconds it took (0 when skipped).
+    /// Seconds it took this invocation (0 when skipped).
     pub seconds: f64,
-    /// Whether it was already finished.
+    /// Whether this invocation found it already finished.
     pub skipped: bool,
+    /// Seconds it took when it last ran, in this or an earlier invocation (`stages.json`).
+    pub last_run_seconds: Option<f64>,
+}
+
+/// The stages of one invocation, with the wall time of each stage's last run kept in
+/// `OUT/stages.json` (rewritten after every stage, so an interruption keeps what ran).
+struct Stages {
+    path: PathBuf,
+    last: BTreeMap<String, f64>,
+    list: Vec<StageTime>,
+}
+
+impl Stages {
+    fn open(out: &Path) -> Self {
+        let path = out.join("stages.json");
+        let last = crate::train::read_json(&path).unwrap_or_default();
+        Self {
+            path,
+            last,
+            list: Vec::new(),
+        }
+    }
+
+    fn record(&mut self, stage: String, seconds: f64, skipped: bool) -> Result<()> {
+        if !skipped {
+            self.last.insert(stage.clone(), seconds);
+            write_json(&self.path, &self.last)?;
+        }
+        self.list.push(StageTime {
+            last_run_seconds: self.last.get(&stage).copied(),
+            stage,
+            seconds,
+            skipped,
+        });
+        Ok(())
+    }
 }
 
 /// Mean and spread of a number over seeds.
@@ -137,6 +173,8 @@ pub struct Headline {
     pub pair_cosine_mean: Option<f64>,
     /// Sensor-identity probe accuracy (chance 1/3).
     pub sensor_probe: Option<f64>,
+    /// The same probe on the latents' directions alone.
+    pub sensor_probe_direction: Option<f64>,
     /// Transitive D-F cosine of the model trained on D_DE + D_EF.
     pub transitive: Option<f64>,
     /// Object classification, self sensor.
@@ -149,6 +187,8 @@ pub struct Headline {
     pub recon_self: Option<f64>,
     /// Cross-reconstruction L1 from the nearest latent of another sensor.
     pub recon_cross: Option<f64>,
+    /// L1 of a decoder that always outputs the training mean, on the same targets.
+    pub recon_mean_predictor: Option<f64>,
 }
 
 fn headline(seed: u64, full: &ModelMetrics, transitive: Option<&ModelMetrics>) -> Headline {
@@ -166,6 +206,7 @@ fn headline(seed: u64, full: &ModelMetrics, transitive: Option<&ModelMetrics>) -
         pair_cosine: pc,
         pair_cosine_mean: (present.len() == 3).then(|| present.iter().sum::<f64>() / 3.0),
         sensor_probe: full.sensor_probe.as_ref().map(|s| s.accuracy),
+        sensor_probe_direction: full.sensor_probe_direction.as_ref().map(|s| s.accuracy),
         transitive: transitive.and_then(|t| t.transitive.mean),
         object_self: full.objects.mean_self,
         object_cross: full.objects.mean_cross,
@@ -178,6 +219,10 @@ fn headline(seed: u64, full: &ModelMetrics, transitive: Option<&ModelMetrics>) -
             .reconstruction
             .as_ref()
             .and_then(|r| r.scores.mean_cross),
+        recon_mean_predictor: full
+            .reconstruction
+            .as_ref()
+            .and_then(|r| r.scores.mean_predictor_mean),
     }
 }
 
@@ -190,6 +235,8 @@ pub struct Summary {
     pub pair_cosine_mean: Stat,
     /// Sensor probe accuracy.
     pub sensor_probe: Stat,
+    /// Sensor probe accuracy on directions.
+    pub sensor_probe_direction: Stat,
     /// Transitive D-F cosine.
     pub transitive: Stat,
     /// Object classification, self.
@@ -200,6 +247,8 @@ pub struct Summary {
     pub recon_self: Stat,
     /// Cross-reconstruction L1.
     pub recon_cross: Stat,
+    /// Mean-predictor L1.
+    pub recon_mean_predictor: Stat,
 }
 
 fn summary(h: &[Headline]) -> Summary {
@@ -216,11 +265,13 @@ fn summary(h: &[Headline]) -> Summary {
             .collect(),
         pair_cosine_mean: Stat::of(h.iter().map(|x| x.pair_cosine_mean)),
         sensor_probe: Stat::of(h.iter().map(|x| x.sensor_probe)),
+        sensor_probe_direction: Stat::of(h.iter().map(|x| x.sensor_probe_direction)),
         transitive: Stat::of(h.iter().map(|x| x.transitive)),
         object_self: Stat::of(h.iter().map(|x| x.object_self)),
         object_cross: Stat::of(h.iter().map(|x| x.object_cross)),
         recon_self: Stat::of(h.iter().map(|x| x.recon_self)),
         recon_cross: Stat::of(h.iter().map(|x| x.recon_cross)),
+        recon_mean_predictor: Stat::of(h.iter().map(|x| x.recon_mean_predictor)),
     }
 }
 
@@ -379,8 +430,8 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
             println!("{s}");
         }
     };
-    let mut stages = Vec::new();
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
+    let mut stages = Stages::open(out);
 
     // 1. The dataset.
     let data_dir = out.join("dataset");
@@ -394,11 +445,7 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
                 preset.display()
             );
         }
-        stages.push(StageTime {
-            stage: "generate".into(),
-            seconds: 0.0,
-            skipped: true,
-        });
+        stages.record("generate".into(), 0.0, true)?;
         say(format!("generate: {} already finished", data_dir.display()));
     } else {
         let sim = sim::Simulator::load(&opts.assets.gripper(), &opts.assets.indentors())?;
@@ -418,11 +465,7 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
         if opts.progress {
             print!("{}", crate::dataset::generate::summary(&m));
         }
-        stages.push(StageTime {
-            stage: "generate".into(),
-            seconds: t.elapsed().as_secs_f64(),
-            skipped: false,
-        });
+        stages.record("generate".into(), t.elapsed().as_secs_f64(), false)?;
         say(format!("generate: {:.1} s", t.elapsed().as_secs_f64()));
     }
 
@@ -441,11 +484,7 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
         let label = run.strip_prefix(out).unwrap_or(&run).display().to_string();
         let t = Instant::now();
         if finished_training(&run) {
-            stages.push(StageTime {
-                stage: format!("train {label}"),
-                seconds: 0.0,
-                skipped: true,
-            });
+            stages.record(format!("train {label}"), 0.0, true)?;
             say(format!("train {label}: already finished"));
         } else {
             let mut cfg = train_cfg.clone();
@@ -478,11 +517,7 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
             if !s.finished {
                 bail!("{}: training stopped before its last epoch", run.display());
             }
-            stages.push(StageTime {
-                stage: format!("train {label}"),
-                seconds: t.elapsed().as_secs_f64(),
-                skipped: false,
-            });
+            stages.record(format!("train {label}"), t.elapsed().as_secs_f64(), false)?;
             say(format!("train {label}: {:.1} s", t.elapsed().as_secs_f64()));
         }
     }
@@ -499,11 +534,7 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
             .filter(|e| e.config == ecfg);
         let e = match done {
             Some(e) => {
-                stages.push(StageTime {
-                    stage: format!("evaluate {label}"),
-                    seconds: 0.0,
-                    skipped: true,
-                });
+                stages.record(format!("evaluate {label}"), 0.0, true)?;
                 say(format!("evaluate {label}: already finished"));
                 e
             }
@@ -517,11 +548,11 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
                         backend: Some(opts.backend),
                     },
                 )?;
-                stages.push(StageTime {
-                    stage: format!("evaluate {label}"),
-                    seconds: t.elapsed().as_secs_f64(),
-                    skipped: false,
-                });
+                stages.record(
+                    format!("evaluate {label}"),
+                    t.elapsed().as_secs_f64(),
+                    false,
+                )?;
                 say(format!(
                     "evaluate {label}: {:.1} s",
                     t.elapsed().as_secs_f64()
@@ -541,12 +572,8 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
         .unwrap_or_default();
     let mut report = build_report(preset, &text, &dataset_sha, &seeds, &rcfg, &evals, out);
     write_figures(&report, &rcfg, &seeds, &evals, out)?;
-    stages.push(StageTime {
-        stage: "report".into(),
-        seconds: t.elapsed().as_secs_f64(),
-        skipped: false,
-    });
-    report.stages = stages;
+    stages.record("report".into(), t.elapsed().as_secs_f64(), false)?;
+    report.stages = stages.list;
     write_json(&out.join("report.json"), &report)?;
     crate::dataset::shard::write_atomic(&out.join("report.md"), markdown(&report).as_bytes())
         .with_context(|| format!("{}: cannot write", out.join("report.md").display()))?;
@@ -628,6 +655,10 @@ fn fmt(v: Option<f64>) -> String {
     v.map_or("n/a".into(), |x| format!("{x:.3}"))
 }
 
+fn pct(v: Option<f64>) -> String {
+    v.map_or("n/a".into(), |x| format!("{:.1}%", 100.0 * x))
+}
+
 /// The paper's orderings on the seed means.
 pub fn checks(variants: &[VariantReport]) -> Vec<Check> {
     let get = |o: Objective, f: &dyn Fn(&Summary) -> Stat| -> Option<f64> {
@@ -653,9 +684,9 @@ pub fn checks(variants: &[VariantReport]) -> Vec<Check> {
         },
         ours: format!(
             "TactX {}, reconstruction-only {}, L2-alignment {}",
-            fmt(t),
-            fmt(r),
-            fmt(l)
+            pct(t),
+            pct(r),
+            pct(l)
         ),
     });
 
@@ -704,7 +735,7 @@ pub fn checks(variants: &[VariantReport]) -> Vec<Check> {
             holds,
             ours: vals
                 .iter()
-                .map(|(o, v)| format!("{} {}", o.name(), fmt(*v)))
+                .map(|(o, v)| format!("{} {}", o.name(), pct(*v)))
                 .collect::<Vec<_>>()
                 .join(", "),
         });
@@ -736,8 +767,8 @@ pub fn checks(variants: &[VariantReport]) -> Vec<Check> {
              contrastive-only {}, TactX {}",
             fmt(c_pc),
             fmt(r_pc),
-            fmt(c_obj),
-            fmt(t_obj)
+            pct(c_obj),
+            pct(t_obj)
         ),
     });
     out
@@ -995,21 +1026,33 @@ pub fn markdown(r: &Report) -> String {
         "\n![alignment](figures/alignment.png)\n![distributions](figures/cosine-distributions.png)\n"
     );
     let _ = writeln!(s, "## 4.1 Sensor-identity probe (chance 33.3%)\n");
-    let _ = writeln!(s, "| variant | ours | paper |\n|---|---|---|");
     let _ = writeln!(
         s,
-        "| untrained | {} | — |",
-        cell(&r.untrained.sensor_probe, true)
+        "| variant | ours | paper | ours, on directions only |\n|---|---|---|---|"
+    );
+    let _ = writeln!(
+        s,
+        "| untrained | {} | — | {} |",
+        cell(&r.untrained.sensor_probe, true),
+        cell(&r.untrained.sensor_probe_direction, true)
     );
     for v in &r.variants {
         let _ = writeln!(
             s,
-            "| {} | {} | {} |",
+            "| {} | {} | {} | {} |",
             v.objective.name(),
             cell(&v.summary.sensor_probe, true),
-            paper_cell(v.paper.sensor_probe, true)
+            paper_cell(v.paper.sensor_probe, true),
+            cell(&v.summary.sensor_probe_direction, true)
         );
     }
+    let _ = writeln!(
+        s,
+        "\nThe probe is fitted on the posterior means as they are, as the paper describes; \
+         the last column fits it on the means scaled to unit length, the geometry the \
+         alignment term acts on: it tells whether the sensors are told apart by the \
+         latents' norms or by their directions."
+    );
     let _ = writeln!(
         s,
         "\n![probe](figures/sensor-probe.png)\n![t-SNE](figures/tsne.png)\n"
@@ -1074,16 +1117,25 @@ pub fn markdown(r: &Report) -> String {
         "## 4.3 Reconstruction (L1, normalized units; cross: decoded from the nearest latent \
          of another sensor)\n"
     );
-    let _ = writeln!(s, "| variant | self | cross |\n|---|---|---|");
+    let _ = writeln!(
+        s,
+        "| variant | self | cross | training-mean predictor |\n|---|---|---|---|"
+    );
     for v in &r.variants {
         let _ = writeln!(
             s,
-            "| {} | {} | {} |",
+            "| {} | {} | {} | {} |",
             v.objective.name(),
             cell(&v.summary.recon_self, false),
-            cell(&v.summary.recon_cross, false)
+            cell(&v.summary.recon_cross, false),
+            cell(&v.summary.recon_mean_predictor, false)
         );
     }
+    let _ = writeln!(
+        s,
+        "\nThe last column is the error of a decoder that always outputs the training mean, on \
+         the same targets: a reconstruction below it has learned contact structure."
+    );
     for v in &r.variants {
         if v.summary.recon_self.n > 0 {
             let _ = writeln!(
@@ -1096,15 +1148,18 @@ pub fn markdown(r: &Report) -> String {
     if !r.stages.is_empty() {
         let _ = writeln!(
             s,
-            "\n## Stages (this invocation)\n\n| stage | wall time |\n|---|---|"
+            "\n## Stages\n\n| stage | wall time when it ran | this invocation |\n|---|---|---|"
         );
         for st in &r.stages {
-            let t = if st.skipped {
-                "already finished".to_string()
+            let last = st
+                .last_run_seconds
+                .map_or("not recorded".to_string(), |t| format!("{t:.1} s"));
+            let now = if st.skipped {
+                "already finished"
             } else {
-                format!("{:.1} s", st.seconds)
+                "ran"
             };
-            let _ = writeln!(s, "| {} | {t} |", st.stage);
+            let _ = writeln!(s, "| {} | {last} | {now} |", st.stage);
         }
     }
     s

@@ -65,6 +65,11 @@ pub struct ReconScores {
     pub mean_cross: Option<f64>,
     /// Target rows scored per sensor.
     pub rows: [usize; 3],
+    /// The same error for a decoder that always outputs the training mean (zero in the
+    /// normalized space), per target sensor: the bar a reconstruction has to clear.
+    pub mean_predictor: [Option<f64>; 3],
+    /// Mean of `mean_predictor` over the sensors.
+    pub mean_predictor_mean: Option<f64>,
 }
 
 /// Everything reconstruction gives for one model.
@@ -212,6 +217,8 @@ pub fn reconstruct(
         mean_self: None,
         mean_cross: None,
         rows: [0; 3],
+        mean_predictor: [None; 3],
+        mean_predictor_mean: None,
     };
     let mut truth_of: [Vec<Vec<f32>>; 3] = Default::default();
     let mut decoded: [[Vec<Vec<f32>>; 3]; 3] = Default::default();
@@ -223,6 +230,13 @@ pub fn reconstruct(
         }
         let kind = kind_of(a);
         let truth = targets(data, l, rows, &index, norm, device);
+        scores.mean_predictor[a as usize] = Some(
+            truth
+                .iter()
+                .map(|t| t.iter().map(|x| x.abs() as f64).sum::<f64>() / t.len() as f64)
+                .sum::<f64>()
+                / truth.len() as f64,
+        );
         let queries: Vec<&[f32]> = rows.iter().map(|&i| row(l, i)).collect();
         for b in 0..3u8 {
             let pool = &val[b as usize];
@@ -265,6 +279,8 @@ pub fn reconstruct(
     let avg = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
     scores.mean_self = avg(&diag);
     scores.mean_cross = avg(&off);
+    let base: Vec<f64> = scores.mean_predictor.iter().flatten().copied().collect();
+    scores.mean_predictor_mean = avg(&base);
 
     let names: HashMap<u32, &str> = data
         .dataset
