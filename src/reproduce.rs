@@ -365,7 +365,7 @@ pub struct Report {
     pub variants: Vec<VariantReport>,
     /// The paper's orderings, checked.
     pub checks: Vec<Check>,
-    /// Stage wall times of the invocation that wrote this report.
+    /// Stage wall times: this invocation's, and each stage's last run.
     pub stages: Vec<StageTime>,
 }
 

@@ -136,7 +136,6 @@ pub fn recon_grid(path: &Path, title: &str, r: &Reconstruction) -> Result<()> {
 #[cfg(feature = "rerun")]
 pub fn recording(models: &[(String, &ModelMetrics)], path: &Path) -> Result<()> {
     use rerun::ColorModel;
-    const COLORS: [[u8; 3]; 3] = [[31, 119, 180], [255, 127, 14], [44, 160, 44]];
     let (rec, tmp) = crate::recording::create("tactx_evaluate", path)?;
     for (label, m) in models {
         let colors: Vec<rerun::Color> = m
@@ -144,8 +143,8 @@ pub fn recording(models: &[(String, &ModelMetrics)], path: &Path) -> Result<()> 
             .sensor
             .iter()
             .map(|s| {
-                let [r, g, b] = COLORS[*s as usize % 3];
-                rerun::Color::from_rgb(r, g, b)
+                let c = plots::SENSOR_COLORS[*s as usize % 3];
+                rerun::Color::from_rgb(c.0, c.1, c.2)
             })
             .collect();
         let labels: Vec<String> = m

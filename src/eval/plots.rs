@@ -33,7 +33,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 pub const SENSOR_NAMES: [&str; 3] = ["Daimon", "eFlesh", "FlexiTac"];
 
 /// Colours of the sensors, in [`SENSOR_NAMES`] order (Okabe-Ito blue, orange, green).
-const SENSOR_COLORS: [RGBColor; 3] = [
+pub const SENSOR_COLORS: [RGBColor; 3] = [
     RGBColor(0, 114, 178),
     RGBColor(230, 159, 0),
     RGBColor(0, 158, 115),
