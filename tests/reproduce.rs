@@ -276,4 +276,18 @@ fn reproduce_writes_a_complete_report_and_resumes() {
             .unwrap(),
     );
     assert!(e.contains("not a training run"), "{e}");
+    for (bad, needle) in [
+        ("[evaluate]\nbatchh = 3\n", "batchh"),
+        ("[evaluate]\nbatch = 0\n", "batch"),
+        ("[evaluate.tsne]\npoints = 2\n", "tsne"),
+        ("[reproduce]\nvariants = [\"tactx\", \"bogus\"]\n", "bogus"),
+        ("[reproduce]\nvariants = []\n", "reproduce.variants"),
+    ] {
+        // The preset up to its own [evaluate] section, then the bad section.
+        let text = PRESET.split("[evaluate]\n").next().unwrap().to_string() + bad;
+        let path = tmp.path().join("bad.toml");
+        std::fs::write(&path, text).unwrap();
+        let e = err_line(&reproduce(&path, &tmp.path().join("bad-out")));
+        assert!(e.contains("bad.toml") && e.contains(needle), "{bad}: {e}");
+    }
 }
