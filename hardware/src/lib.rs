@@ -9,7 +9,9 @@
 
 #![warn(missing_docs)]
 
+pub mod driver;
 pub mod eflesh;
+pub mod emulate;
 pub mod flexitac;
 
 /// What a parser has seen so far.

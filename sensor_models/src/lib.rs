@@ -21,6 +21,7 @@ pub mod flexitac;
 pub mod geometry;
 pub mod observation;
 pub mod params;
+pub mod source;
 pub mod traction;
 
 pub use contact::{Contact, Grid, Relief};
@@ -33,6 +34,7 @@ pub use observation::{
     DaimonObservation, EFleshObservation, FlexiTacObservation, Observation, SensorKind,
 };
 pub use params::SensorParams;
+pub use source::{Health, Sample, SourceError, TactileSource};
 
 use rand_chacha::ChaCha8Rng;
 

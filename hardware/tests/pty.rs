@@ -1,0 +1,171 @@
+//! Driver against emulator end to end over a pseudo-terminal, for eFlesh (binary and text
+//! modes) and FlexiTac: what the emulator sends as the device's bytes is what the driver
+//! decodes, and the device disappearing ends the stream with a clear error.
+
+use std::io::Write;
+
+use hardware::driver::{EFleshDriver, EFleshMode, FlexiTacDriver, open_serial};
+use hardware::eflesh;
+use hardware::emulate::{self, open_pty};
+use hardware::flexitac::{self, Layout};
+use sensor_models::{EFleshObservation, FlexiTacObservation, Health, Observation, TactileSource};
+
+/// The chips' rest field of the model's parameter file (uT).
+fn rest_field() -> [f64; 15] {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/sensors/eflesh.toml");
+    let params: sensor_models::EFleshParams =
+        toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    sensor_models::EFlesh::new(params).rest_field_ut()
+}
+
+fn observations(n: usize) -> Vec<EFleshObservation> {
+    (0..n)
+        .map(|k| {
+            let mut field_ut = [0f32; 15];
+            for (c, v) in field_ut.iter_mut().enumerate() {
+                *v = ((k * 15 + c) as f32 * 37.3).sin() * 900.0;
+            }
+            EFleshObservation { field_ut }
+        })
+        .collect()
+}
+
+/// A pseudo-terminal, or None (with a note) where the machine has none to give.
+fn pty() -> Option<emulate::Pty> {
+    match open_pty() {
+        Ok(p) => Some(p),
+        Err(e) => {
+            eprintln!("skipped: {e}");
+            None
+        }
+    }
+}
+
+fn collect(src: &mut dyn TactileSource) -> (Vec<Observation>, Option<String>) {
+    let mut out = Vec::new();
+    loop {
+        match src.next_sample() {
+            Ok(Some(s)) => out.push(s.observation),
+            Ok(None) => return (out, None),
+            Err(e) => return (out, Some(e.to_string())),
+        }
+    }
+}
+
+fn eflesh_round_trip(mode: EFleshMode) {
+    let rest = rest_field();
+    let obs = observations(40);
+    let Some(pty) = pty() else { return };
+    let port = open_serial(&pty.path, 115_200).unwrap();
+    let mut driver = EFleshDriver::new(&pty.path, port, mode, 5);
+    assert_eq!(driver.health(), Health::Zeroing);
+    let mut master = pty.master;
+    let writer = std::thread::spawn(move || {
+        let zero = EFleshObservation {
+            field_ut: [0.0; 15],
+        };
+        let mut pacer = emulate::Pacer::new(2000.0);
+        for o in std::iter::repeat_n(&zero, 5).chain(&obs) {
+            let f = emulate::eflesh_frame(o, &rest, 31.5);
+            let bytes = match mode {
+                EFleshMode::Binary => eflesh::encode_binary(&f).to_vec(),
+                EFleshMode::Text => eflesh::encode_text(&f).into_bytes(),
+            };
+            master.write_all(&bytes).unwrap();
+            pacer.wait();
+        }
+        master.flush().unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(200));
+        // The device disappears.
+        drop(master);
+        obs
+    });
+    let (got, end) = collect(&mut driver);
+    let sent = writer.join().unwrap();
+    assert_eq!(got.len(), sent.len(), "{end:?}");
+    for (g, s) in got.iter().zip(&sent) {
+        let Observation::EFlesh(g) = g else {
+            panic!("{g:?}")
+        };
+        for (a, b) in g.field_ut.iter().zip(&s.field_ut) {
+            // float32 rounding of a field of ~10 mT: a few thousandths of a uT.
+            assert!((a - b).abs() < 0.01, "{a} vs {b}");
+        }
+    }
+    assert!(
+        matches!(driver.health(), Health::Lost { .. }),
+        "{:?}",
+        driver.health()
+    );
+    if let Some(e) = end {
+        assert!(
+            e.contains(&pty.path) && e.contains("stopped answering"),
+            "{e}"
+        );
+    }
+    drop(pty.slave);
+}
+
+#[test]
+fn eflesh_binary_mode_over_a_pty() {
+    eflesh_round_trip(EFleshMode::Binary);
+}
+
+#[test]
+fn eflesh_text_mode_over_a_pty() {
+    eflesh_round_trip(EFleshMode::Text);
+}
+
+#[test]
+fn flexitac_over_a_pty_with_the_host_processing() {
+    let layout = Layout::R12X32;
+    let rest: Vec<u8> = (0..192).map(|i| 60 + (i % 7) as u8).collect();
+    let frames: Vec<FlexiTacObservation> = (0..12)
+        .map(|k| FlexiTacObservation {
+            raw: rest
+                .iter()
+                .enumerate()
+                .map(|(i, r)| r.saturating_add(((i * 13 + k * 29) % 160) as u8))
+                .collect(),
+            pressure: Vec::new(),
+        })
+        .collect();
+    let Some(pty) = pty() else { return };
+    let port = open_serial(&pty.path, 2_000_000).unwrap();
+    let mut driver = FlexiTacDriver::new(&pty.path, port, layout, (0, 0)).unwrap();
+    let mut master = pty.master;
+    let sent = frames.clone();
+    let rest_obs = FlexiTacObservation {
+        raw: rest.clone(),
+        pressure: Vec::new(),
+    };
+    let writer = std::thread::spawn(move || {
+        let mut pacer = emulate::Pacer::new(1000.0);
+        // Garbage first: the driver starts mid-stream.
+        master.write_all(&[0x55, 0x13, 0xAA]).unwrap();
+        for o in std::iter::repeat_n(&rest_obs, flexitac::BASELINE_FRAMES).chain(&frames) {
+            master
+                .write_all(&flexitac::encode(&emulate::flexitac_frame(o, layout)))
+                .unwrap();
+            pacer.wait();
+        }
+        master.flush().unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(200));
+        drop(master);
+    });
+    let (got, _) = collect(&mut driver);
+    writer.join().unwrap();
+    assert_eq!(got.len(), sent.len());
+    for (g, s) in got.iter().zip(&sent) {
+        let Observation::FlexiTac(g) = g else {
+            panic!("{g:?}")
+        };
+        assert_eq!(g.raw, s.raw);
+        for ((p, r), b) in g.pressure.iter().zip(&s.raw).zip(&rest) {
+            let want = ((*r as f32 - *b as f32 - 25.0).clamp(0.0, 100.0)) / 100.0;
+            assert_eq!(*p, want);
+        }
+    }
+    assert!(FlexiTacDriver::new("x", std::io::empty(), Layout::R12X16, (1, 0)).is_err());
+    drop(pty.slave);
+}
