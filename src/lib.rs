@@ -12,6 +12,7 @@
 
 pub mod assets;
 pub mod dataset;
+pub mod emulate;
 pub mod eval;
 pub mod experiment;
 pub mod figures;

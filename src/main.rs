@@ -82,6 +82,44 @@ enum Command {
     /// Resumable: finished stages are skipped on a rerun, and an interrupted stage restarts
     /// from its last durable state.
     Reproduce(ReproduceArgs),
+    /// Emulate a real eFlesh (AnySkin board) or FlexiTac device on a pseudo-terminal: grasp
+    /// trajectories of the chosen indentors are simulated at the device's rate and each frame
+    /// is sent in the device's wire format, so tools written for the device read it.
+    ///
+    /// Prints the device path, waits --delay seconds for a reader to open it, then streams
+    /// --episodes trajectories (cycling over the indentors; forever without --episodes).
+    Emulate(EmulateArgs),
+}
+
+#[derive(Debug, Args)]
+struct EmulateArgs {
+    /// Sensor: eflesh or flexitac.
+    #[arg(long, value_parser = parse_sensor)]
+    sensor: SensorKind,
+    /// Indentors to grasp, in turn [default: the whole catalogue].
+    #[arg(long)]
+    indentor: Vec<String>,
+    /// eFlesh serial mode: binary (82-byte frames) or text (one line per frame).
+    #[arg(long, default_value = "binary")]
+    mode: String,
+    /// FlexiTac pad layout: 12x16 (the paper's), 12x32 (firmware default) or 16x32.
+    #[arg(long, default_value = "12x16")]
+    layout: String,
+    /// Frames per second on the wire (the simulation runs at this rate).
+    #[arg(long, default_value_t = 100.0)]
+    rate: f64,
+    /// Preset whose protocol and seed drive the simulation.
+    #[arg(long, default_value = "experiments/ci.toml")]
+    config: PathBuf,
+    /// Trajectories to stream, then close the device [default: forever].
+    #[arg(long)]
+    episodes: Option<u64>,
+    /// Seconds between printing the device path and the first frame.
+    #[arg(long, default_value_t = 1.0)]
+    delay: f64,
+    /// Asset folder [default: the repository's assets/].
+    #[arg(long)]
+    assets: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
@@ -308,6 +346,7 @@ fn main() -> ExitCode {
         Command::Encode(args) => run_encode(args),
         Command::Evaluate(args) => run_evaluate(args),
         Command::Reproduce(args) => run_reproduce(args),
+        Command::Emulate(args) => run_emulate(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -606,6 +645,73 @@ fn run_evaluate(args: EvaluateArgs) -> Result<()> {
         out.display(),
         e.seconds
     );
+    Ok(())
+}
+
+fn run_emulate(args: EmulateArgs) -> Result<()> {
+    use std::io::Write;
+    use tactx::emulate::Wire;
+    let wire = match args.sensor {
+        SensorKind::EFlesh => Wire::EFlesh(match args.mode.as_str() {
+            "binary" => hardware::driver::EFleshMode::Binary,
+            "text" => hardware::driver::EFleshMode::Text,
+            m => bail!("--mode: expected binary or text, got {m}"),
+        }),
+        SensorKind::FlexiTac => Wire::FlexiTac(match args.layout.as_str() {
+            "12x16" => hardware::flexitac::Layout::R12X16,
+            "12x32" => hardware::flexitac::Layout::R12X32,
+            "16x32" => hardware::flexitac::Layout::R16X32,
+            l => bail!("--layout: expected 12x16, 12x32 or 16x32, got {l}"),
+        }),
+        SensorKind::Daimon => bail!(
+            "--sensor daimon: Daimon has no serial wire format (its vendor software streams \
+             depth and shear frames); emulate eflesh or flexitac"
+        ),
+    };
+    let mut exp = tactx::experiment::Experiment::load(&args.config)?;
+    exp.protocol.frame_rate = args.rate;
+    exp.protocol
+        .validate()
+        .map_err(|e| anyhow::anyhow!("--rate: {e}"))?;
+    let assets = AssetPaths::new(args.assets.clone().unwrap_or_else(default_dir));
+    let sim = sim::Simulator::load(&assets.gripper(), &assets.indentors())?;
+    let sensors = tactx::sensors::SensorSet::load(&assets.sensors())?;
+    let names: Vec<String> = if args.indentor.is_empty() {
+        sim.catalogue().names().map(String::from).collect()
+    } else {
+        for n in &args.indentor {
+            sim.catalogue().get(n)?;
+        }
+        args.indentor.clone()
+    };
+    let pty = hardware::emulate::open_pty().map_err(|e| anyhow::anyhow!(e))?;
+    println!(
+        "emulating {} ({wire:?}, {} Hz) on {}",
+        args.sensor.name(),
+        args.rate,
+        pty.path
+    );
+    std::io::stdout().flush()?;
+    std::thread::sleep(std::time::Duration::from_secs_f64(args.delay.max(0.0)));
+    let mut master = pty.master;
+    let mut pacer = hardware::emulate::Pacer::new(args.rate);
+    let mut episode = 0u64;
+    while args.episodes.is_none_or(|n| episode < n) {
+        let name = &names[episode as usize % names.len()];
+        let obs =
+            tactx::emulate::episode_observations(&sim, &sensors, &exp, args.sensor, name, episode)?;
+        for o in &obs {
+            master
+                .write_all(&tactx::emulate::wire_bytes(o, wire, &sensors)?)
+                .with_context(|| format!("{}: cannot write", pty.path))?;
+            pacer.wait();
+        }
+        episode += 1;
+    }
+    master.flush()?;
+    // Let a reader drain the last frames before the device disappears.
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    drop(pty.slave);
     Ok(())
 }
 
