@@ -25,8 +25,10 @@ fn assets() -> std::path::PathBuf {
 
 #[test]
 fn the_driver_decodes_the_emulated_eflesh_as_simulated() {
-    if hardware::emulate::open_pty().is_err() {
-        eprintln!("skipped: no pseudo-terminals on this machine");
+    let usable =
+        hardware::emulate::open_pty().and_then(|p| open_serial(&p.path, 115_200).map(|_| ()));
+    if let Err(e) = usable {
+        eprintln!("skipped: no usable pseudo-terminal on this machine: {e}");
         return;
     }
     let tmp = tempfile::tempdir().unwrap();

@@ -30,10 +30,18 @@ fn observations(n: usize) -> Vec<EFleshObservation> {
         .collect()
 }
 
-/// A pseudo-terminal, or None (with a note) where the machine has none to give.
-fn pty() -> Option<emulate::Pty> {
-    match open_pty() {
-        Ok(p) => Some(p),
+/// A pseudo-terminal and its device opened as a serial port, or None (with a note) where
+/// the machine has no pseudo-terminals to give.
+fn pty(baud: u32) -> Option<(emulate::Pty, Box<dyn serialport::SerialPort>)> {
+    let p = match open_pty() {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("skipped: {e}");
+            return None;
+        }
+    };
+    match open_serial(&p.path, baud) {
+        Ok(port) => Some((p, port)),
         Err(e) => {
             eprintln!("skipped: {e}");
             None
@@ -55,8 +63,9 @@ fn collect(src: &mut dyn TactileSource) -> (Vec<Observation>, Option<String>) {
 fn eflesh_round_trip(mode: EFleshMode) {
     let rest = rest_field();
     let obs = observations(40);
-    let Some(pty) = pty() else { return };
-    let port = open_serial(&pty.path, 115_200).unwrap();
+    let Some((pty, port)) = pty(115_200) else {
+        return;
+    };
     let mut driver = EFleshDriver::new(&pty.path, port, mode, 5);
     assert_eq!(driver.health(), Health::Zeroing);
     let mut master = pty.master;
@@ -130,8 +139,9 @@ fn flexitac_over_a_pty_with_the_host_processing() {
             pressure: Vec::new(),
         })
         .collect();
-    let Some(pty) = pty() else { return };
-    let port = open_serial(&pty.path, 2_000_000).unwrap();
+    let Some((pty, port)) = pty(2_000_000) else {
+        return;
+    };
     let mut driver = FlexiTacDriver::new(&pty.path, port, layout, (0, 0)).unwrap();
     let mut master = pty.master;
     let sent = frames.clone();
