@@ -115,41 +115,31 @@ impl BinaryParser {
         self.stats
     }
 
-    fn frame_at(&self, p: usize) -> Option<BoardFrame> {
-        let b = &self.buf[p..p + BINARY_FRAME];
-        if &b[BINARY_FRAME - 2..] != b"\r\n" {
-            return None;
-        }
-        let mut v = [0f32; WIRE_VALUES];
-        for (k, x) in v.iter_mut().enumerate() {
-            *x = f32::from_le_bytes([b[4 * k], b[4 * k + 1], b[4 * k + 2], b[4 * k + 3]]);
-        }
-        BoardFrame::from_wire_values(&v)
-    }
-
     /// Feeds `bytes` and returns the frames they complete.
     pub fn push(&mut self, bytes: &[u8]) -> Vec<BoardFrame> {
         self.buf.extend_from_slice(bytes);
-        let mut out = Vec::new();
-        let mut p = 0;
-        while self.buf.len() - p >= BINARY_FRAME {
-            if let Some(f) = self.frame_at(p) {
-                out.push(f);
-                p += BINARY_FRAME;
-                self.aligned = true;
-                continue;
-            }
-            if self.aligned {
-                self.aligned = false;
-                self.stats.resyncs += 1;
-            }
-            p += 1;
-            self.stats.skipped_bytes += 1;
-        }
-        self.buf.drain(..p);
-        self.stats.frames += out.len() as u64;
-        out
+        crate::scan(
+            &mut self.buf,
+            &mut self.aligned,
+            &mut self.stats,
+            BINARY_FRAME,
+            BINARY_FRAME,
+            frame_at,
+        )
     }
+}
+
+/// The binary frame at `p` of `buf`, if it ends in `\r\n` and holds a plausible reading.
+fn frame_at(buf: &[u8], p: usize) -> Option<BoardFrame> {
+    let b = &buf[p..p + BINARY_FRAME];
+    if &b[BINARY_FRAME - 2..] != b"\r\n" {
+        return None;
+    }
+    let mut v = [0f32; WIRE_VALUES];
+    for (k, x) in v.iter_mut().enumerate() {
+        *x = f32::from_le_bytes([b[4 * k], b[4 * k + 1], b[4 * k + 2], b[4 * k + 3]]);
+    }
+    BoardFrame::from_wire_values(&v)
 }
 
 /// Streaming parser of the text mode: one frame per line of exactly 20 numbers.

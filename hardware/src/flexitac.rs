@@ -83,32 +83,24 @@ impl FrameParser {
     }
 
     fn header_at(&self, p: usize) -> bool {
-        self.buf.get(p..p + 2) == Some(&HEADER[..])
+        header_at(&self.buf, p)
     }
 
     /// Feeds `bytes` and returns the frames (taxel bytes, row-major) now confirmed.
     pub fn push(&mut self, bytes: &[u8]) -> Vec<Vec<u8>> {
         self.buf.extend_from_slice(bytes);
         let n = self.layout.frame_bytes();
-        let mut out = Vec::new();
-        let mut p = 0;
-        while self.buf.len() - p >= n + HEADER.len() {
-            if self.header_at(p) && self.header_at(p + n) {
-                out.push(self.buf[p + HEADER.len()..p + n].to_vec());
-                p += n;
-                self.aligned = true;
-                continue;
-            }
-            if self.aligned {
-                self.aligned = false;
-                self.stats.resyncs += 1;
-            }
-            p += 1;
-            self.stats.skipped_bytes += 1;
-        }
-        self.buf.drain(..p);
-        self.stats.frames += out.len() as u64;
-        out
+        crate::scan(
+            &mut self.buf,
+            &mut self.aligned,
+            &mut self.stats,
+            n,
+            n + HEADER.len(),
+            |b, p| {
+                (header_at(b, p) && header_at(b, p + n))
+                    .then(|| b[p + HEADER.len()..p + n].to_vec())
+            },
+        )
     }
 
     /// The end of the stream: the last frame, if the stream ends in a complete frame (its
@@ -124,6 +116,10 @@ impl FrameParser {
         self.buf.clear();
         last
     }
+}
+
+fn header_at(buf: &[u8], p: usize) -> bool {
+    buf.get(p..p + 2) == Some(&HEADER[..])
 }
 
 /// The public host processing: a per-taxel baseline from the median of the first

@@ -27,3 +27,36 @@ pub struct ParseStats {
     /// text line).
     pub rejected: u64,
 }
+
+/// The resynchronizing scan both binary parsers share: at each position of `buf` with at
+/// least `need` bytes left, `accept` either decodes a frame of `len` bytes there (the scan
+/// moves past it, in step with the stream) or not (the scan skips one byte, counting a
+/// resynchronization when it was in step). What was consumed is drained from `buf`.
+pub(crate) fn scan<T>(
+    buf: &mut Vec<u8>,
+    aligned: &mut bool,
+    stats: &mut ParseStats,
+    len: usize,
+    need: usize,
+    accept: impl Fn(&[u8], usize) -> Option<T>,
+) -> Vec<T> {
+    let mut out = Vec::new();
+    let mut p = 0;
+    while buf.len() - p >= need {
+        if let Some(f) = accept(buf, p) {
+            out.push(f);
+            p += len;
+            *aligned = true;
+            continue;
+        }
+        if *aligned {
+            *aligned = false;
+            stats.resyncs += 1;
+        }
+        p += 1;
+        stats.skipped_bytes += 1;
+    }
+    buf.drain(..p);
+    stats.frames += out.len() as u64;
+    out
+}
