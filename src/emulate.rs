@@ -79,3 +79,109 @@ pub fn wire_bytes(obs: &Observation, wire: Wire, sensors: &SensorSet) -> Result<
         (o, w) => bail!("a {} observation cannot go out as {w:?}", o.kind().name()),
     })
 }
+
+/// A simulated finger as a [`TactileSource`]: the observations of grasp episodes of the
+/// given indentors, in turn, timestamped on the simulation's clock at the protocol's frame
+/// rate. Downstream code reads it exactly as it reads a device driver.
+pub struct SimulatedFinger<'a> {
+    name: String,
+    kind: SensorKind,
+    sim: &'a Simulator,
+    sensors: &'a SensorSet,
+    exp: &'a Experiment,
+    indentors: Vec<String>,
+    episodes: u64,
+    episode: u64,
+    queue: std::collections::VecDeque<Observation>,
+    frame: u64,
+    lost: Option<String>,
+}
+
+impl<'a> SimulatedFinger<'a> {
+    /// A finger of sensor `kind` grasping `indentors` in turn for `episodes` episodes.
+    pub fn new(
+        sim: &'a Simulator,
+        sensors: &'a SensorSet,
+        exp: &'a Experiment,
+        kind: SensorKind,
+        indentors: Vec<String>,
+        episodes: u64,
+    ) -> Result<Self> {
+        if indentors.is_empty() {
+            bail!("a simulated finger needs at least one indentor");
+        }
+        for n in &indentors {
+            sim.catalogue().get(n)?;
+        }
+        Ok(Self {
+            name: format!("sim:{}", kind.name()),
+            kind,
+            sim,
+            sensors,
+            exp,
+            indentors,
+            episodes,
+            episode: 0,
+            queue: Default::default(),
+            frame: 0,
+            lost: None,
+        })
+    }
+}
+
+impl sensor_models::TactileSource for SimulatedFinger<'_> {
+    fn kind(&self) -> SensorKind {
+        self.kind
+    }
+
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn next_sample(
+        &mut self,
+    ) -> std::result::Result<Option<sensor_models::Sample>, sensor_models::SourceError> {
+        while self.queue.is_empty() {
+            if self.episode == self.episodes || self.lost.is_some() {
+                self.lost
+                    .get_or_insert_with(|| "end of the episodes".into());
+                return Ok(None);
+            }
+            let name = &self.indentors[self.episode as usize % self.indentors.len()];
+            let obs = episode_observations(
+                self.sim,
+                self.sensors,
+                self.exp,
+                self.kind,
+                name,
+                self.episode,
+            )
+            .map_err(|e| sensor_models::SourceError::Disconnected {
+                source_name: self.name.clone(),
+                reason: e.to_string(),
+            })?;
+            self.queue.extend(obs);
+            self.episode += 1;
+        }
+        let observation = self.queue.pop_front().expect("non-empty");
+        let time_s = self.frame as f64 / self.exp.protocol.frame_rate;
+        self.frame += 1;
+        Ok(Some(sensor_models::Sample {
+            time_s,
+            observation,
+        }))
+    }
+
+    /// A no-op: the model's observations are already zeroed against its noise-free rest
+    /// reading, which is what a host's zeroing estimates.
+    fn zero(&mut self) {}
+
+    fn health(&self) -> sensor_models::Health {
+        match &self.lost {
+            Some(reason) => sensor_models::Health::Lost {
+                reason: reason.clone(),
+            },
+            None => sensor_models::Health::Ok,
+        }
+    }
+}

@@ -121,3 +121,63 @@ fn the_driver_decodes_the_emulated_eflesh_as_simulated() {
     );
     assert!(e.contains("no serial wire format"), "{e}");
 }
+
+#[test]
+fn a_simulated_finger_is_a_tactile_source_like_a_device() {
+    let tmp = tempfile::tempdir().unwrap();
+    let preset = tmp.path().join("emu.toml");
+    std::fs::write(&preset, PRESET).unwrap();
+    let a = AssetPaths::new(assets());
+    let sim = sim::Simulator::load(&a.gripper(), &a.indentors()).unwrap();
+    let sensors = tactx::sensors::SensorSet::load(&a.sensors()).unwrap();
+    let exp = tactx::experiment::Experiment::load(&preset).unwrap();
+    let names = vec!["small_ball".to_string(), "square".to_string()];
+    let mut finger = tactx::emulate::SimulatedFinger::new(
+        &sim,
+        &sensors,
+        &exp,
+        SensorKind::FlexiTac,
+        names.clone(),
+        2,
+    )
+    .unwrap();
+    let src: &mut dyn TactileSource = &mut finger;
+    assert_eq!(
+        (src.kind(), src.name()),
+        (SensorKind::FlexiTac, "sim:flexitac")
+    );
+    let mut got = Vec::new();
+    while let Some(s) = src.next_sample().unwrap() {
+        got.push(s);
+    }
+    assert!(matches!(src.health(), sensor_models::Health::Lost { .. }));
+    let want: Vec<Observation> = (0..2)
+        .flat_map(|e| {
+            tactx::emulate::episode_observations(
+                &sim,
+                &sensors,
+                &exp,
+                SensorKind::FlexiTac,
+                &names[e],
+                e as u64,
+            )
+            .unwrap()
+        })
+        .collect();
+    assert_eq!(got.len(), want.len());
+    for (k, (g, w)) in got.iter().zip(&want).enumerate() {
+        assert_eq!(&g.observation, w);
+        assert!((g.time_s - k as f64 / exp.protocol.frame_rate).abs() < 1e-12);
+    }
+    assert!(
+        tactx::emulate::SimulatedFinger::new(
+            &sim,
+            &sensors,
+            &exp,
+            SensorKind::EFlesh,
+            vec!["nope".into()],
+            1
+        )
+        .is_err()
+    );
+}
