@@ -593,10 +593,10 @@ fn run_encode(args: EncodeArgs) -> Result<()> {
 }
 
 fn opt(v: Option<f64>, percent: bool) -> String {
-    match v {
-        Some(x) if percent => format!("{:.1}%", 100.0 * x),
-        Some(x) => format!("{x:.3}"),
-        None => "n/a".into(),
+    if percent {
+        tactx::reproduce::pct(v)
+    } else {
+        tactx::reproduce::fmt(v)
     }
 }
 

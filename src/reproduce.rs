@@ -651,11 +651,13 @@ fn build_report(
     }
 }
 
-fn fmt(v: Option<f64>) -> String {
+/// A number to three decimals, or `n/a`.
+pub fn fmt(v: Option<f64>) -> String {
     v.map_or("n/a".into(), |x| format!("{x:.3}"))
 }
 
-fn pct(v: Option<f64>) -> String {
+/// A fraction as a percentage to one decimal, or `n/a`.
+pub fn pct(v: Option<f64>) -> String {
     v.map_or("n/a".into(), |x| format!("{:.1}%", 100.0 * x))
 }
 

@@ -69,7 +69,8 @@ fn euclidean(a: &&[f32], b: &&[f32]) -> f32 {
 
 /// 2-D Barnes-Hut t-SNE of `rows`, started from a seeded Gaussian (sd 1e-4, as the original
 /// algorithm) and run on one thread (bhtsne's parallel sums otherwise reduce in a
-/// schedule-dependent order), so a seed gives the same picture to the bit. Fewer than 8 rows
+/// schedule-dependent order), so a seed gives the same picture to the bit from one build (a
+/// debug and a release build differ in the last digits). Fewer than 8 rows
 /// give no embedding.
 pub fn tsne_2d(rows: &[&[f32]], cfg: TsneConfig, seed: u64) -> Option<Vec<[f32; 2]>> {
     let n = rows.len();

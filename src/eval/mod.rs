@@ -20,7 +20,6 @@ use anyhow::{Context, Result, bail};
 use sensor_models::SensorKind;
 use serde::{Deserialize, Serialize};
 
-use crate::dataset::manifest::Dataset;
 use crate::dataset::pairing::PairDataset;
 use crate::train::checkpoint::{self, DeployedEncoder};
 use crate::train::data::{TrainData, read_normalization};
@@ -299,7 +298,9 @@ pub fn evaluate_run(run: &Path, cfg: &EvalConfig, opts: &EvalOptions) -> Result<
         }
     }
     let dataset_dir = opts.dataset.clone().unwrap_or_else(|| info.dataset.clone());
-    let dataset = Dataset::open(&dataset_dir)?;
+    // Opened once: the encodings and the reconstruction targets read the same mapped shards.
+    let data = TrainData::open(&dataset_dir, &[], info.train.model.daimon_resolution)?;
+    let dataset = &data.dataset;
     if dataset.manifest.config_sha256 != info.dataset_config_sha256 {
         bail!(
             "{}: was trained on a dataset of another preset than {}",
@@ -311,7 +312,7 @@ pub fn evaluate_run(run: &Path, cfg: &EvalConfig, opts: &EvalOptions) -> Result<
     let encoders = load_encoders(run, &device)?;
     let norm = read_normalization(&dir.normalization())?;
     let config = encoders[0].config.clone();
-    let trained = encode_dataset(&encoders, &dataset, cfg.batch, true)?;
+    let trained = encode_dataset(&encoders, dataset, cfg.batch, true)?;
     let init = initial_model(&info.train, info.seed, &device);
     let untrained_encoders: Vec<DeployedEncoder> = SensorKind::ALL
         .iter()
@@ -325,12 +326,10 @@ pub fn evaluate_run(run: &Path, cfg: &EvalConfig, opts: &EvalOptions) -> Result<
             )
         })
         .collect();
-    let untrained = encode_dataset(&untrained_encoders, &dataset, cfg.batch, true)?;
-    drop(dataset);
+    let untrained = encode_dataset(&untrained_encoders, dataset, cfg.batch, true)?;
 
     let recon = if info.train.loss.reconstructs() {
         let (model, _) = checkpoint::load_model(&dir.model(), Some(&config), &device)?;
-        let data = TrainData::open(&dataset_dir, &[], config.daimon_resolution)?;
         Some(recon::reconstruct(
             &model,
             &data,

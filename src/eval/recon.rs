@@ -16,7 +16,8 @@ use serde::{Deserialize, Serialize};
 
 use super::metrics::{VAL, contact_rows, nearest_by_cosine, row};
 use crate::dataset::pairing::PairDataset;
-use crate::train::data::{FrameRef, Normalization, TrainData, inputs, sensor_index};
+use crate::train::checkpoint::rows;
+use crate::train::data::{FrameRef, Normalization, TrainData, normalized, sensor_index};
 use crate::train::encode::Latents;
 use crate::train::model::TactxModel;
 
@@ -104,11 +105,9 @@ fn decode(model: &TactxModel, kind: SensorKind, z: &[&[f32]], device: &Device) -
         let d = chunk[0].len();
         let flat: Vec<f32> = chunk.iter().flat_map(|r| r.iter().copied()).collect();
         let t = Tensor::<2>::from_data(TensorData::new(flat, [chunk.len(), d]), device);
-        let y = model.branch(kind).decoder.forward(t);
-        let [b, ..] = y.dims();
-        let v: Vec<f32> = y.into_data().try_to_vec().expect("float tensor");
-        let per = v.len() / b.max(1);
-        out.extend(v.chunks(per).map(<[f32]>::to_vec));
+        out.extend(rows(
+            model.branch(kind).decoder.forward(t).flatten::<2>(1, 3),
+        ));
     }
     out
 }
@@ -120,29 +119,18 @@ fn targets(
     rows: &[usize],
     index: &HashMap<u64, usize>,
     norm: &Normalization,
-    device: &Device,
 ) -> Vec<Vec<f32>> {
-    let mut out = Vec::with_capacity(rows.len());
-    for chunk in rows.chunks(BATCH) {
-        let kind = kind_of(l.sensor[chunk[0]]);
-        let obs: Vec<_> = chunk
-            .iter()
-            .map(|&i| {
-                let f = FrameRef {
-                    trajectory: index[&l.trajectory[i]],
-                    frame: l.frame[i] as usize,
-                };
-                data.observation(kind, pair_of(l.pair[i]), f)
-            })
-            .collect();
-        let refs: Vec<_> = obs.iter().collect();
-        let x = inputs(kind, &refs, norm, data.daimon_resolution, device);
-        let [b, ..] = x.dims();
-        let v: Vec<f32> = x.into_data().try_to_vec().expect("float tensor");
-        let per = v.len() / b.max(1);
-        out.extend(v.chunks(per).map(<[f32]>::to_vec));
-    }
-    out
+    rows.iter()
+        .map(|&i| {
+            let kind = kind_of(l.sensor[i]);
+            let f = FrameRef {
+                trajectory: index[&l.trajectory[i]],
+                frame: l.frame[i] as usize,
+            };
+            let o = data.observation(kind, pair_of(l.pair[i]), f);
+            normalized(kind, &o, norm, data.daimon_resolution)
+        })
+        .collect()
 }
 
 /// A normalized flat signal back in physical units, laid out as an image.
@@ -229,7 +217,7 @@ pub fn reconstruct(
             continue;
         }
         let kind = kind_of(a);
-        let truth = targets(data, l, rows, &index, norm, device);
+        let truth = targets(data, l, rows, &index, norm);
         scores.mean_predictor[a as usize] = Some(
             truth
                 .iter()
