@@ -6,13 +6,14 @@ use std::collections::VecDeque;
 use std::io::{ErrorKind, Read};
 use std::time::{Duration, Instant};
 
-use sensor_models::observation::{EFLESH_CHANNELS, FLEXITAC_COLS, FLEXITAC_ROWS};
+use sensor_models::observation::{DAIMON_SIZE, FLEXITAC_COLS, FLEXITAC_ROWS};
 use sensor_models::{
-    EFleshObservation, FlexiTacObservation, Health, Observation, Sample, SensorKind, SourceError,
-    TactileSource,
+    DaimonObservation, EFleshObservation, FlexiTacObservation, Health, Observation, Sample,
+    SensorKind, SourceError, TactileSource,
 };
 
 use crate::ParseStats;
+use crate::daimon::{self, Field};
 use crate::eflesh::{BinaryParser, BoardFrame, TextParser};
 use crate::flexitac::{FrameParser, HostProcessing, Layout};
 
@@ -70,6 +71,64 @@ fn health(stats: ParseStats, zeroing: bool, lost: &Option<String>) -> Health {
     }
 }
 
+/// The host's zeroing of the eFlesh and Daimon drivers: the baseline is the mean of the
+/// first `frames` readings after a start or a [`TactileSource::zero`], and every later
+/// reading is returned less it.
+#[derive(Debug, Clone)]
+struct MeanBaseline {
+    frames: usize,
+    sum: Vec<f64>,
+    seen: usize,
+    baseline: Option<Vec<f32>>,
+}
+
+impl MeanBaseline {
+    fn new(frames: usize) -> Self {
+        Self {
+            frames: frames.max(1),
+            sum: Vec::new(),
+            seen: 0,
+            baseline: None,
+        }
+    }
+
+    /// The reading zeroed, or `None` while the baseline is being captured.
+    fn apply(&mut self, mut reading: Vec<f32>) -> Option<Vec<f32>> {
+        if let Some(b) = &self.baseline
+            && b.len() == reading.len()
+        {
+            for (v, b) in reading.iter_mut().zip(b) {
+                *v -= b;
+            }
+            return Some(reading);
+        }
+        if self.sum.len() != reading.len() {
+            // First reading, or a reading of another size (a vendor-side resolution change):
+            // start over.
+            self.sum = vec![0.0; reading.len()];
+            self.seen = 0;
+            self.baseline = None;
+        }
+        for (s, v) in self.sum.iter_mut().zip(&reading) {
+            *s += *v as f64;
+        }
+        self.seen += 1;
+        if self.seen == self.frames {
+            let n = self.seen as f64;
+            self.baseline = Some(self.sum.iter().map(|s| (s / n) as f32).collect());
+        }
+        None
+    }
+
+    fn rezero(&mut self) {
+        *self = Self::new(self.frames);
+    }
+
+    fn baseline(&self) -> Option<&[f32]> {
+        self.baseline.as_deref()
+    }
+}
+
 /// The AnySkin board's two serial modes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum EFleshMode {
@@ -89,9 +148,7 @@ pub struct EFleshDriver<R: Read + Send> {
     binary: BinaryParser,
     text: TextParser,
     pending: VecDeque<BoardFrame>,
-    zero_frames: usize,
-    collected: Vec<[f32; EFLESH_CHANNELS]>,
-    baseline: Option<[f32; EFLESH_CHANNELS]>,
+    zeroing: MeanBaseline,
     start: Instant,
     lost: Option<String>,
 }
@@ -106,9 +163,7 @@ impl<R: Read + Send> EFleshDriver<R> {
             binary: BinaryParser::new(),
             text: TextParser::new(),
             pending: VecDeque::new(),
-            zero_frames: zero_frames.max(1),
-            collected: Vec::new(),
-            baseline: None,
+            zeroing: MeanBaseline::new(zero_frames),
             start: Instant::now(),
             lost: None,
         }
@@ -123,8 +178,15 @@ impl<R: Read + Send> EFleshDriver<R> {
     }
 
     /// The current baseline (uT), once captured.
-    pub fn baseline(&self) -> Option<&[f32; EFLESH_CHANNELS]> {
-        self.baseline.as_ref()
+    pub fn baseline(&self) -> Option<&[f32]> {
+        self.zeroing.baseline()
+    }
+
+    /// Timestamps samples from `epoch` (by default, the driver's creation), so that several
+    /// sources share one clock.
+    pub fn with_epoch(mut self, epoch: Instant) -> Self {
+        self.start = epoch;
+        self
     }
 }
 
@@ -141,27 +203,14 @@ impl<R: Read + Send> TactileSource for EFleshDriver<R> {
         let mut buf = [0u8; 4096];
         loop {
             while let Some(f) = self.pending.pop_front() {
-                let Some(base) = &self.baseline else {
-                    self.collected.push(f.field_ut);
-                    if self.collected.len() == self.zero_frames {
-                        let n = self.collected.len() as f64;
-                        let mut b = [0f32; EFLESH_CHANNELS];
-                        for (c, v) in b.iter_mut().enumerate() {
-                            *v = (self.collected.iter().map(|r| r[c] as f64).sum::<f64>() / n)
-                                as f32;
-                        }
-                        self.baseline = Some(b);
-                        self.collected.clear();
-                    }
+                let Some(zeroed) = self.zeroing.apply(f.field_ut.to_vec()) else {
                     continue;
                 };
-                let mut field_ut = f.field_ut;
-                for (v, b) in field_ut.iter_mut().zip(base) {
-                    *v -= b;
-                }
                 return Ok(Some(Sample {
                     time_s: self.start.elapsed().as_secs_f64(),
-                    observation: Observation::EFlesh(EFleshObservation { field_ut }),
+                    observation: Observation::EFlesh(EFleshObservation {
+                        field_ut: zeroed.try_into().expect("15 channels"),
+                    }),
                 }));
             }
             if self.lost.is_some() {
@@ -188,12 +237,11 @@ impl<R: Read + Send> TactileSource for EFleshDriver<R> {
     }
 
     fn zero(&mut self) {
-        self.baseline = None;
-        self.collected.clear();
+        self.zeroing.rezero();
     }
 
     fn health(&self) -> Health {
-        health(self.stats(), self.baseline.is_none(), &self.lost)
+        health(self.stats(), self.zeroing.baseline().is_none(), &self.lost)
     }
 }
 
@@ -246,6 +294,13 @@ impl<R: Read + Send> FlexiTacDriver<R> {
     /// The parser's counts.
     pub fn stats(&self) -> ParseStats {
         self.parser.stats()
+    }
+
+    /// Timestamps samples from `epoch` (by default, the driver's creation), so that several
+    /// sources share one clock.
+    pub fn with_epoch(mut self, epoch: Instant) -> Self {
+        self.start = epoch;
+        self
     }
 
     fn window(&self, frame: &[u8]) -> Vec<u8> {
@@ -313,5 +368,167 @@ impl<R: Read + Send> TactileSource for FlexiTacDriver<R> {
 
     fn health(&self) -> Health {
         health(self.stats(), self.host.baseline().is_none(), &self.lost)
+    }
+}
+
+/// Connects to a Daimon frame stream ([`crate::daimon`]) served on the vendor side: a Unix
+/// socket when `address` is a path (it starts with `/` or `.`), otherwise a TCP `host:port`
+/// (loopback, in practice). Reads time out after 100 ms, so a silent sender is retried.
+pub fn open_frame_stream(address: &str) -> Result<Box<dyn Read + Send>, String> {
+    let timeout = Some(Duration::from_millis(100));
+    if address.starts_with('/') || address.starts_with('.') {
+        let s = std::os::unix::net::UnixStream::connect(address)
+            .map_err(|e| format!("{address}: cannot connect to the frame stream: {e}"))?;
+        s.set_read_timeout(timeout)
+            .map_err(|e| format!("{address}: {e}"))?;
+        Ok(Box::new(s))
+    } else {
+        let s = std::net::TcpStream::connect(address).map_err(|e| {
+            format!(
+                "{address}: cannot connect to the frame stream (host:port or a socket path): {e}"
+            )
+        })?;
+        s.set_read_timeout(timeout)
+            .map_err(|e| format!("{address}: {e}"))?;
+        Ok(Box::new(s))
+    }
+}
+
+/// Daimon through the vendor software's depth and shear fields, read from a frame stream
+/// ([`crate::daimon`]). Each field is resampled to the model's 224 x 224 frame and zeroed
+/// against the mean of the first `zero_frames` fields (and again after
+/// [`TactileSource::zero`]).
+pub struct DaimonDriver<R: Read + Send> {
+    name: String,
+    reader: R,
+    parser: daimon::FrameParser,
+    pending: VecDeque<Field>,
+    zeroing: MeanBaseline,
+    start: Instant,
+    lost: Option<String>,
+}
+
+impl<R: Read + Send> DaimonDriver<R> {
+    /// A driver reading `reader` (named `name` in messages).
+    pub fn new(name: &str, reader: R, zero_frames: usize) -> Self {
+        Self {
+            name: name.to_string(),
+            reader,
+            parser: daimon::FrameParser::new(),
+            pending: VecDeque::new(),
+            zeroing: MeanBaseline::new(zero_frames),
+            start: Instant::now(),
+            lost: None,
+        }
+    }
+
+    /// The parser's counts.
+    pub fn stats(&self) -> ParseStats {
+        self.parser.stats()
+    }
+
+    /// Timestamps samples from `epoch` (by default, the driver's creation), so that several
+    /// sources share one clock.
+    pub fn with_epoch(mut self, epoch: Instant) -> Self {
+        self.start = epoch;
+        self
+    }
+}
+
+impl<R: Read + Send> TactileSource for DaimonDriver<R> {
+    fn kind(&self) -> SensorKind {
+        SensorKind::Daimon
+    }
+
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn next_sample(&mut self) -> Result<Option<Sample>, SourceError> {
+        let mut buf = vec![0u8; 1 << 16];
+        loop {
+            while let Some(f) = self.pending.pop_front() {
+                let Some(image) = self.zeroing.apply(daimon::resample(&f, DAIMON_SIZE)) else {
+                    continue;
+                };
+                return Ok(Some(Sample {
+                    time_s: self.start.elapsed().as_secs_f64(),
+                    observation: Observation::Daimon(DaimonObservation { image }),
+                }));
+            }
+            if self.lost.is_some() {
+                return Ok(None);
+            }
+            match read_some(&mut self.reader, &mut buf, &self.name) {
+                Ok(Some(n)) => {
+                    let frames = self.parser.push(&buf[..n]);
+                    self.pending.extend(frames);
+                }
+                Ok(None) => {
+                    self.lost = Some("end of stream".into());
+                    return Ok(None);
+                }
+                Err(e) => {
+                    self.lost = Some(e.to_string());
+                    return Err(e);
+                }
+            }
+        }
+    }
+
+    fn zero(&mut self) {
+        self.zeroing.rezero();
+    }
+
+    fn health(&self) -> Health {
+        health(self.stats(), self.zeroing.baseline().is_none(), &self.lost)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_daimon_driver_resamples_zeroes_and_ends_with_the_stream() {
+        let (rows, cols) = (12, 16);
+        let rest: Vec<f32> = (0..rows * cols * 3)
+            .map(|k| 0.01 * (k % 3) as f32)
+            .collect();
+        let mut wire = Vec::new();
+        for _ in 0..3 {
+            wire.extend(daimon::encode(rows, cols, &rest, None));
+        }
+        // A uniform 0.5 mm press on top of the rest field.
+        let press: Vec<f32> = rest
+            .iter()
+            .enumerate()
+            .map(|(k, v)| if k % 3 == 0 { v + 0.5 } else { *v })
+            .collect();
+        wire.extend(b"\x00\x01junk");
+        wire.extend(daimon::encode(rows, cols, &press, Some(1.0)));
+        let mut d = DaimonDriver::new("test", std::io::Cursor::new(wire), 3);
+        assert_eq!(d.health(), Health::Zeroing);
+        let s = d.next_sample().unwrap().expect("one sample after zeroing");
+        let Observation::Daimon(o) = s.observation else {
+            panic!("a Daimon observation")
+        };
+        assert_eq!(o.image.len(), DAIMON_SIZE * DAIMON_SIZE * 3);
+        for (k, v) in o.image.iter().enumerate() {
+            let want = if k % 3 == 0 { 0.5 } else { 0.0 };
+            assert!((v - want).abs() < 1e-5, "value {k}: {v}");
+        }
+        assert!(matches!(d.health(), Health::Degraded { resyncs: 1, .. }));
+        assert!(d.next_sample().unwrap().is_none());
+        assert!(matches!(d.health(), Health::Lost { .. }));
+    }
+
+    #[test]
+    fn a_frame_stream_that_is_not_there_is_named() {
+        let e = open_frame_stream("/nonexistent/daimon.sock").err().unwrap();
+        assert!(
+            e.starts_with("/nonexistent/daimon.sock: cannot connect"),
+            "{e}"
+        );
     }
 }

@@ -1,6 +1,7 @@
 //! The real sensors' wire formats, as their public device software defines them
 //! (`SENSOR_FACTS.md`): streaming parsers for the eFlesh (AnySkin board, binary burst and
-//! text modes) and FlexiTac serial streams, the FlexiTac host processing, and the encoders
+//! text modes) and FlexiTac serial streams, the FlexiTac host processing, the Daimon frame
+//! stream that the vendor software's depth and shear fields are sent over, and the encoders
 //! that write the same bytes (for emulation and tests).
 //!
 //! Every parser takes bytes as they arrive, in chunks of any size, and never panics on any
@@ -9,6 +10,7 @@
 
 #![warn(missing_docs)]
 
+pub mod daimon;
 pub mod driver;
 pub mod eflesh;
 pub mod emulate;

@@ -2,6 +2,7 @@
 //! over valid frames spliced with garbage and fed in arbitrary chunks (every valid frame
 //! after a resynchronization is recovered, in order).
 
+use hardware::daimon;
 use hardware::eflesh::{self, BinaryParser, BoardFrame, TextParser};
 use hardware::flexitac::{self, FrameParser, Layout};
 use proptest::prelude::*;
@@ -44,6 +45,9 @@ proptest! {
         prop_assert_eq!(b.stats().frames as usize, frames.len());
         let mut t = TextParser::new();
         feed(&bytes, &chunks, |c| t.push(c));
+        let mut d = daimon::FrameParser::new();
+        let fields = feed(&bytes, &chunks, |c| d.push(c));
+        prop_assert_eq!(d.stats().frames as usize, fields.len());
         for layout in [Layout::R12X16, Layout::R12X32, Layout::R16X32] {
             let mut f = FrameParser::new(layout);
             let frames = feed(&bytes, &chunks, |c| f.push(c));
@@ -134,6 +138,44 @@ proptest! {
         let mut p = FrameParser::new(layout);
         let mut got = feed(&bytes, &chunks, |c| p.push(c));
         got.extend(p.finish());
+        prop_assert_eq!(got, want);
+    }
+
+    #[test]
+    fn daimon_frames_after_garbage_and_torn_frames_are_all_recovered(
+        segments in proptest::collection::vec(
+            (
+                proptest::collection::vec(any::<u8>(), 0..80),
+                // A torn frame before the garbage: a valid frame cut short by this many bytes.
+                proptest::option::of(1usize..60),
+                proptest::collection::vec(
+                    (1usize..4, 1usize..5, proptest::collection::vec(-5.0f32..5.0, 48)),
+                    1..3,
+                ),
+            ),
+            1..5,
+        ),
+        chunks in proptest::collection::vec(1usize..300, 1..6),
+    ) {
+        let mut bytes = Vec::new();
+        let mut want = Vec::new();
+        for (garbage, torn, frames) in &segments {
+            if let Some(cut) = torn {
+                let f = daimon::encode(2, 2, &[0.5; 12], None);
+                bytes.extend(&f[..f.len().saturating_sub(*cut)]);
+            }
+            bytes.extend(garbage);
+            for (rows, cols, pool) in frames {
+                let values = pool[..rows * cols * 3].to_vec();
+                bytes.extend(daimon::encode(*rows, *cols, &values, Some(1.5)));
+                want.push((*rows, *cols, values));
+            }
+        }
+        let mut p = daimon::FrameParser::new();
+        let got: Vec<(usize, usize, Vec<f32>)> = feed(&bytes, &chunks, |c| p.push(c))
+            .into_iter()
+            .map(|f| (f.rows, f.cols, f.values))
+            .collect();
         prop_assert_eq!(got, want);
     }
 }
