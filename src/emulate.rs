@@ -1,8 +1,9 @@
 //! `tactx emulate`: the simulator behind a real device's wire format. Grasp trajectories of
-//! the chosen indentors are simulated at the device's frame rate, the sensor on the left
-//! finger observes them, and each frame goes out on a pseudo-terminal exactly as the device
-//! sends it (eFlesh: the AnySkin board's binary or text mode with the chips' rest field;
-//! FlexiTac: the firmware's header and bytes), so tools written for the devices read
+//! the chosen indentors are simulated at the device's frame rate, the sensor on the chosen
+//! finger observes them, and each frame goes out exactly as the device sends it (eFlesh:
+//! the AnySkin board's binary or text mode with the chips' rest field, and FlexiTac: the
+//! firmware's header and bytes, both on a pseudo-terminal; Daimon: depth and shear fields on
+//! the TactX frame stream, on a local socket), so tools written for the devices read
 //! simulated data unchanged.
 
 use anyhow::{Result, bail};
@@ -28,6 +29,8 @@ pub enum Wire {
     EFlesh(EFleshMode),
     /// FlexiTac on a pad of this layout.
     FlexiTac(Layout),
+    /// Daimon's depth and shear fields on the TactX frame stream (`hardware::daimon`).
+    Daimon,
 }
 
 impl Wire {
@@ -36,12 +39,33 @@ impl Wire {
         match self {
             Wire::EFlesh(_) => SensorKind::EFlesh,
             Wire::FlexiTac(_) => SensorKind::FlexiTac,
+            Wire::Daimon => SensorKind::Daimon,
         }
     }
 }
 
+/// The grasp protocol sampled at `rate` Hz instead: every phase keeps its duration (its
+/// frame count scales with the rate, at least one frame), so devices emulated at different
+/// rates see the same grasp at the same instants. The physics step does not depend on it.
+pub fn at_rate(protocol: &sim::ProtocolConfig, rate: f64) -> sim::ProtocolConfig {
+    let k = rate / protocol.frame_rate;
+    let scale = |n: usize| ((n as f64 * k).round() as usize).max(1);
+    let mut p = protocol.clone();
+    p.frame_rate = rate;
+    let f = &mut p.phases;
+    (f.approach, f.contact, f.stable, f.release, f.withdraw) = (
+        scale(f.approach),
+        scale(f.contact),
+        scale(f.stable),
+        scale(f.release),
+        scale(f.withdraw),
+    );
+    p
+}
+
 /// The observations of episode `episode` (of indentor `indentor`, the preset's protocol
-/// and seed) by the sensor of `kind` on the left finger.
+/// and seed) by the sensor of `kind` on finger `finger` (0 left, 1 right), with the noise
+/// draws `tactx generate` makes for that finger.
 pub fn episode_observations(
     sim: &Simulator,
     sensors: &SensorSet,
@@ -49,17 +73,44 @@ pub fn episode_observations(
     kind: SensorKind,
     indentor: &str,
     episode: u64,
+    finger: usize,
 ) -> Result<Vec<Observation>> {
-    if kind == SensorKind::Daimon {
-        bail!("Daimon has no serial wire format to emulate (its vendor software streams frames)");
+    if finger > 1 {
+        bail!("finger {finger}: expected 0 (left) or 1 (right)");
     }
     let traj = sim.simulate(indentor, &exp.protocol, exp.seed, episode)?;
-    let mut rng = ChaCha8Rng::seed_from_u64(splitmix64(sim::episode_seed(exp.seed, episode) ^ 1));
+    let mut rng = ChaCha8Rng::seed_from_u64(splitmix64(
+        sim::episode_seed(exp.seed, episode) ^ (finger as u64 + 1),
+    ));
     let model = sensors.get(kind);
     Ok(traj
         .frames
         .iter()
-        .map(|f| model.observe(&f.contacts[0], &mut rng))
+        .map(|f| model.observe(&f.contacts[finger], &mut rng))
+        .collect())
+}
+
+/// `n` frames of the sensor of `kind` at rest (nothing touching), with noise from `seed`:
+/// what a device sends while it waits between grasps, and what a host zeroes against.
+pub fn rest_observations(
+    sim: &Simulator,
+    sensors: &SensorSet,
+    kind: SensorKind,
+    indentor: &str,
+    n: usize,
+    seed: u64,
+) -> Result<Vec<Observation>> {
+    let shape = sim.catalogue().get(indentor)?.shape.clone();
+    let untouched = sensor_models::Contact::pressed(
+        shape,
+        nalgebra::UnitQuaternion::identity(),
+        [0.0, 0.0],
+        0.0,
+    );
+    let mut rng = ChaCha8Rng::seed_from_u64(splitmix64(seed ^ 0x7265_7374));
+    let model = sensors.get(kind);
+    Ok((0..n)
+        .map(|_| model.observe(&untouched, &mut rng))
         .collect())
 }
 
@@ -75,6 +126,10 @@ pub fn wire_bytes(obs: &Observation, wire: Wire, sensors: &SensorSet) -> Result<
         }
         (Observation::FlexiTac(o), Wire::FlexiTac(layout)) => {
             flexitac::encode(&emulate::flexitac_frame(o, layout))
+        }
+        (Observation::Daimon(o), Wire::Daimon) => {
+            use sensor_models::observation::DAIMON_SIZE;
+            hardware::daimon::encode(DAIMON_SIZE, DAIMON_SIZE, &o.image, None)
         }
         (o, w) => bail!("a {} observation cannot go out as {w:?}", o.kind().name()),
     })
@@ -155,6 +210,7 @@ impl sensor_models::TactileSource for SimulatedFinger<'_> {
                 self.kind,
                 name,
                 self.episode,
+                0,
             )
             .map_err(|e| sensor_models::SourceError::Disconnected {
                 source_name: self.name.clone(),

@@ -18,6 +18,7 @@ pub mod experiment;
 pub mod figures;
 pub mod grasp;
 pub mod probe;
+pub mod record;
 #[cfg(feature = "rerun")]
 pub mod recording;
 pub mod reproduce;

@@ -82,18 +82,89 @@ enum Command {
     /// Resumable: finished stages are skipped on a rerun, and an interrupted stage restarts
     /// from its last durable state.
     Reproduce(ReproduceArgs),
-    /// Emulate a real eFlesh (AnySkin board) or FlexiTac device on a pseudo-terminal: grasp
-    /// trajectories of the chosen indentors are simulated at the device's rate and each frame
-    /// is sent in the device's wire format, so tools written for the device read it.
+    /// Emulate a real device: grasp trajectories of the chosen indentors are simulated at the
+    /// device's rate and each frame is sent in the device's wire format, so tools written for
+    /// the device read it. eFlesh (AnySkin board) and FlexiTac go out on a pseudo-terminal;
+    /// Daimon's depth and shear fields on the TactX frame stream, on a local socket.
     ///
-    /// Prints the device path, waits --delay seconds for a reader to open it, then streams
-    /// --episodes trajectories (cycling over the indentors; forever without --episodes).
+    /// Prints the device path (for Daimon, waits for a reader to connect), waits --delay
+    /// seconds, then streams --episodes trajectories (cycling over the indentors; forever
+    /// without --episodes), each after --idle seconds of rest frames.
     Emulate(EmulateArgs),
+    /// Record paired data from two real sensors into a dataset that `tactx train` reads.
+    ///
+    /// Both devices are zeroed (keep them untouched for the first second), read on one host
+    /// clock and paired by nearest timestamp at --rate; each grasp becomes one trajectory
+    /// (from --lead seconds before the first contact frame to --lead after the last, once
+    /// contact has been off for --gap), labelled with the contact gate of generated data
+    /// and appended to --out with its mounting (left, right) and object. Ctrl-C ends the
+    /// open trajectory cleanly; every trajectory is on disk as soon as it closes.
+    Record(RecordArgs),
+}
+
+#[derive(Debug, Args)]
+struct RecordArgs {
+    /// Sensor on the left finger, as SENSOR:DEVICE: eflesh:/dev/ttyUSB0,
+    /// flexitac:/dev/ttyACM0, daimon:/run/daimon.sock or daimon:127.0.0.1:5555.
+    #[arg(long)]
+    left: tactx::record::DeviceSpec,
+    /// Sensor on the right finger, as --left.
+    #[arg(long)]
+    right: tactx::record::DeviceSpec,
+    /// Object being grasped (a name of the indentor catalogue).
+    #[arg(long)]
+    object: String,
+    /// Dataset folder (created, or appended to with the same settings).
+    #[arg(long)]
+    out: PathBuf,
+    /// Matched rate the two streams are paired at (Hz).
+    #[arg(long, default_value_t = 30.0)]
+    rate: f64,
+    /// Largest distance between a tick and each stream's nearest sample (s) [default: half
+    /// a period].
+    #[arg(long)]
+    tolerance: Option<f64>,
+    /// No-contact time that ends a trajectory (s).
+    #[arg(long, default_value_t = 1.0)]
+    gap: f64,
+    /// No-contact time kept before the first and after the last contact frame (s).
+    #[arg(long, default_value_t = 0.5)]
+    lead: f64,
+    /// Longest trajectory (s).
+    #[arg(long, default_value_t = 60.0)]
+    max_trajectory: f64,
+    /// Seed of the episode-level split draw.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Fraction of trajectories in the validation split.
+    #[arg(long, default_value_t = 0.2)]
+    val_fraction: f64,
+    /// Stop after this many trajectories [default: at Ctrl-C].
+    #[arg(long)]
+    trajectories: Option<usize>,
+    /// Stop after this many seconds [default: at Ctrl-C].
+    #[arg(long)]
+    duration: Option<f64>,
+    /// eFlesh board mode: binary or text.
+    #[arg(long, default_value = "binary")]
+    eflesh_mode: String,
+    /// FlexiTac pad layout: 12x16, 12x32 or 16x32.
+    #[arg(long, default_value = "12x16")]
+    flexitac_layout: String,
+    /// Top-left taxel (row,col) of the 12 x 16 window of a larger FlexiTac pad.
+    #[arg(long, default_value = "0,0")]
+    flexitac_origin: String,
+    /// Frames the eFlesh and Daimon baselines are the mean of.
+    #[arg(long, default_value_t = 30)]
+    zero_frames: usize,
+    /// Asset folder [default: the repository's assets/].
+    #[arg(long)]
+    assets: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
 struct EmulateArgs {
-    /// Sensor: eflesh or flexitac.
+    /// Sensor: eflesh, flexitac or daimon.
     #[arg(long, value_parser = parse_sensor)]
     sensor: SensorKind,
     /// Indentors to grasp, in turn [default: the whole catalogue].
@@ -105,7 +176,8 @@ struct EmulateArgs {
     /// FlexiTac pad layout: 12x16 (the paper's), 12x32 (firmware default) or 16x32.
     #[arg(long, default_value = "12x16")]
     layout: String,
-    /// Frames per second on the wire (the simulation runs at this rate).
+    /// Frames per second on the wire: the grasp is sampled at this rate, each phase keeping
+    /// the preset's duration.
     #[arg(long, default_value_t = 100.0)]
     rate: f64,
     /// Preset whose protocol and seed drive the simulation.
@@ -117,6 +189,19 @@ struct EmulateArgs {
     /// Seconds between printing the device path and the first frame.
     #[arg(long, default_value_t = 1.0)]
     delay: f64,
+    /// Seconds of rest frames (nothing touching) before the first grasp and between grasps,
+    /// as a device sends while it waits: a host zeroes against them (FlexiTac's baseline
+    /// takes 30 frames).
+    #[arg(long, default_value_t = 1.0)]
+    idle: f64,
+    /// Finger the emulated sensor sits on: left or right (its own contact and noise draws,
+    /// as `tactx generate` makes them).
+    #[arg(long, default_value = "left")]
+    finger: String,
+    /// Daimon only: where to serve the frame stream, a socket path or host:port [default: a
+    /// socket in the temporary folder].
+    #[arg(long)]
+    listen: Option<String>,
     /// Asset folder [default: the repository's assets/].
     #[arg(long)]
     assets: Option<PathBuf>,
@@ -347,6 +432,7 @@ fn main() -> ExitCode {
         Command::Evaluate(args) => run_evaluate(args),
         Command::Reproduce(args) => run_reproduce(args),
         Command::Emulate(args) => run_emulate(args),
+        Command::Record(args) => run_record(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -416,7 +502,7 @@ fn run_probe(args: ProbeArgs) -> Result<()> {
         let daimon = sensor_models::DaimonParams::load(&assets.sensors().join("daimon.toml"))?;
         let (rec, tmp) = tactx::recording::create("tactx_probe", path)?;
         let base = format!("probe/{}/{}", args.sensor, indentor.name);
-        tactx::recording::log_observation(&rec, &base, applied.normal_force, &obs, &daimon)?;
+        tactx::recording::log_observation(&rec, &base, Some(applied.normal_force), &obs, &daimon)?;
         tactx::recording::finish(rec, &tmp, path)?;
         if !args.json {
             println!("saved {}", path.display());
@@ -652,24 +738,12 @@ fn run_emulate(args: EmulateArgs) -> Result<()> {
     use std::io::Write;
     use tactx::emulate::Wire;
     let wire = match args.sensor {
-        SensorKind::EFlesh => Wire::EFlesh(match args.mode.as_str() {
-            "binary" => hardware::driver::EFleshMode::Binary,
-            "text" => hardware::driver::EFleshMode::Text,
-            m => bail!("--mode: expected binary or text, got {m}"),
-        }),
-        SensorKind::FlexiTac => Wire::FlexiTac(match args.layout.as_str() {
-            "12x16" => hardware::flexitac::Layout::R12X16,
-            "12x32" => hardware::flexitac::Layout::R12X32,
-            "16x32" => hardware::flexitac::Layout::R16X32,
-            l => bail!("--layout: expected 12x16, 12x32 or 16x32, got {l}"),
-        }),
-        SensorKind::Daimon => bail!(
-            "--sensor daimon: Daimon has no serial wire format (its vendor software streams \
-             depth and shear frames); emulate eflesh or flexitac"
-        ),
+        SensorKind::EFlesh => Wire::EFlesh(parse_eflesh_mode(&args.mode).context("--mode")?),
+        SensorKind::FlexiTac => Wire::FlexiTac(parse_layout(&args.layout).context("--layout")?),
+        SensorKind::Daimon => Wire::Daimon,
     };
     let mut exp = tactx::experiment::Experiment::load(&args.config)?;
-    exp.protocol.frame_rate = args.rate;
+    exp.protocol = tactx::emulate::at_rate(&exp.protocol, args.rate);
     exp.protocol
         .validate()
         .map_err(|e| anyhow::anyhow!("--rate: {e}"))?;
@@ -684,34 +758,226 @@ fn run_emulate(args: EmulateArgs) -> Result<()> {
         }
         args.indentor.clone()
     };
-    let pty = hardware::emulate::open_pty().map_err(|e| anyhow::anyhow!(e))?;
-    println!(
-        "emulating {} ({wire:?}, {} Hz) on {}",
-        args.sensor.name(),
-        args.rate,
-        pty.path
-    );
-    std::io::stdout().flush()?;
+    // The device end: a pseudo-terminal for the serial sensors, a listening socket for the
+    // Daimon frame stream (which waits for its reader to connect).
+    let (mut master, path, keep): (Box<dyn Write>, String, Box<dyn std::any::Any>) =
+        if wire == Wire::Daimon {
+            let path = args.listen.clone().unwrap_or_else(|| {
+                std::env::temp_dir()
+                    .join(format!("tactx-daimon-{}.sock", std::process::id()))
+                    .display()
+                    .to_string()
+            });
+            let (stream, listener) = listen_frame_stream(&path, &args)?;
+            (stream, path, listener)
+        } else {
+            let pty = hardware::emulate::open_pty().map_err(|e| anyhow::anyhow!(e))?;
+            println!(
+                "emulating {} ({wire:?}, {} Hz) on {}",
+                args.sensor.name(),
+                args.rate,
+                pty.path
+            );
+            std::io::stdout().flush()?;
+            (Box::new(pty.master), pty.path, Box::new(pty.slave))
+        };
     std::thread::sleep(std::time::Duration::from_secs_f64(args.delay.max(0.0)));
-    let mut master = pty.master;
+    let finger = match args.finger.as_str() {
+        "left" => 0,
+        "right" => 1,
+        f => bail!("--finger: expected left or right, got {f}"),
+    };
+    if !(args.idle >= 0.0 && args.idle.is_finite()) {
+        bail!("--idle: expected seconds >= 0, got {}", args.idle);
+    }
+    let idle_frames = (args.idle * args.rate).round() as usize;
     let mut pacer = hardware::emulate::Pacer::new(args.rate);
+    let mut send = |o: &sensor_models::Observation| -> Result<()> {
+        master
+            .write_all(&tactx::emulate::wire_bytes(o, wire, &sensors)?)
+            .with_context(|| format!("{path}: cannot write"))?;
+        pacer.wait();
+        Ok(())
+    };
     let mut episode = 0u64;
     while args.episodes.is_none_or(|n| episode < n) {
         let name = &names[episode as usize % names.len()];
-        let obs =
-            tactx::emulate::episode_observations(&sim, &sensors, &exp, args.sensor, name, episode)?;
-        for o in &obs {
-            master
-                .write_all(&tactx::emulate::wire_bytes(o, wire, &sensors)?)
-                .with_context(|| format!("{}: cannot write", pty.path))?;
-            pacer.wait();
+        let rest = tactx::emulate::rest_observations(
+            &sim,
+            &sensors,
+            args.sensor,
+            name,
+            idle_frames,
+            sim::episode_seed(exp.seed, episode) ^ finger as u64,
+        )?;
+        let obs = tactx::emulate::episode_observations(
+            &sim,
+            &sensors,
+            &exp,
+            args.sensor,
+            name,
+            episode,
+            finger,
+        )?;
+        for o in rest.iter().chain(&obs) {
+            send(o)?;
         }
         episode += 1;
     }
     master.flush()?;
     // Let a reader drain the last frames before the device disappears.
     std::thread::sleep(std::time::Duration::from_millis(300));
-    drop(pty.slave);
+    drop(keep);
+    if wire == Wire::Daimon {
+        let _ = std::fs::remove_file(&path);
+    }
+    Ok(())
+}
+
+/// Binds the Daimon frame stream at `address` (a socket path, or `host:port`), prints where,
+/// and waits for one reader to connect.
+fn listen_frame_stream(
+    address: &str,
+    args: &EmulateArgs,
+) -> Result<(Box<dyn std::io::Write>, Box<dyn std::any::Any>)> {
+    use std::io::Write;
+    let say = || -> Result<()> {
+        println!(
+            "emulating {} (frame stream, {} Hz) on {address}",
+            args.sensor.name(),
+            args.rate
+        );
+        std::io::stdout().flush()?;
+        Ok(())
+    };
+    if address.starts_with('/') || address.starts_with('.') {
+        let _ = std::fs::remove_file(address);
+        let listener = std::os::unix::net::UnixListener::bind(address)
+            .with_context(|| format!("--listen {address}: cannot bind"))?;
+        say()?;
+        let (stream, _) = listener
+            .accept()
+            .with_context(|| format!("{address}: accept"))?;
+        Ok((Box::new(stream), Box::new(listener)))
+    } else {
+        let listener = std::net::TcpListener::bind(address)
+            .with_context(|| format!("--listen {address}: cannot bind"))?;
+        say()?;
+        let (stream, _) = listener
+            .accept()
+            .with_context(|| format!("{address}: accept"))?;
+        Ok((Box::new(stream), Box::new(listener)))
+    }
+}
+
+fn parse_eflesh_mode(m: &str) -> Result<hardware::driver::EFleshMode> {
+    Ok(match m {
+        "binary" => hardware::driver::EFleshMode::Binary,
+        "text" => hardware::driver::EFleshMode::Text,
+        m => bail!("expected binary or text, got {m}"),
+    })
+}
+
+fn parse_layout(l: &str) -> Result<hardware::flexitac::Layout> {
+    Ok(match l {
+        "12x16" => hardware::flexitac::Layout::R12X16,
+        "12x32" => hardware::flexitac::Layout::R12X32,
+        "16x32" => hardware::flexitac::Layout::R16X32,
+        l => bail!("expected 12x16, 12x32 or 16x32, got {l}"),
+    })
+}
+
+fn run_record(args: RecordArgs) -> Result<()> {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use tactx::record::*;
+    let cfg = RecordConfig {
+        seed: args.seed,
+        val_fraction: args.val_fraction,
+        rate_hz: args.rate,
+        tolerance_s: args.tolerance.unwrap_or(0.5 / args.rate),
+        gap_s: args.gap,
+        lead_s: args.lead,
+        max_trajectory_s: args.max_trajectory,
+    };
+    cfg.validate()?;
+    let origin = args
+        .flexitac_origin
+        .split_once(',')
+        .and_then(|(r, c)| Some((r.trim().parse().ok()?, c.trim().parse().ok()?)))
+        .with_context(|| {
+            format!(
+                "--flexitac-origin: expected ROW,COL, got {}",
+                args.flexitac_origin
+            )
+        })?;
+    let opts = DeviceOptions {
+        eflesh_mode: parse_eflesh_mode(&args.eflesh_mode).context("--eflesh-mode")?,
+        flexitac_layout: parse_layout(&args.flexitac_layout).context("--flexitac-layout")?,
+        flexitac_origin: origin,
+        zero_frames: args.zero_frames,
+        ..Default::default()
+    };
+    if args.left.kind == args.right.kind {
+        bail!(
+            "--left and --right are both {}: a pair needs two different sensors",
+            args.left.kind
+        );
+    }
+    let assets = AssetPaths::new(args.assets.clone().unwrap_or_else(default_dir));
+    let catalogue = sim::IndentorCatalogue::load(&assets.indentors())?;
+    let object_id = object_id(&catalogue, &args.object)?;
+    let eflesh = EFleshParams::load(&assets.sensors().join("eflesh.toml"))?;
+    let mut appender = Appender::open(&args.out, &cfg, eflesh.magnetometers.clone())?;
+    let epoch = std::time::Instant::now();
+    let sources = [
+        open_device(&args.left, &opts, epoch).context("--left")?,
+        open_device(&args.right, &opts, epoch).context("--right")?,
+    ];
+    let stop = std::sync::Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst))
+            .context("cannot install the Ctrl-C handler")?;
+    }
+    println!(
+        "recording {} (left, {}) and {} (right, {}) at {} Hz into {}; zeroing, keep both untouched",
+        args.left.kind,
+        args.left.address,
+        args.right.kind,
+        args.right.address,
+        args.rate,
+        args.out.display()
+    );
+    let session = record(
+        sources,
+        &mut appender,
+        &cfg,
+        (&args.object, object_id),
+        &stop,
+        &StopWhen {
+            trajectories: args.trajectories,
+            duration_s: args.duration,
+        },
+        |e| match e {
+            Event::Streaming => println!("streaming; grasp {} (Ctrl-C to stop)", args.object),
+            Event::Wrote {
+                id,
+                frames,
+                contact,
+            } => println!("trajectory {id}: {frames} frames, {contact} in contact"),
+        },
+    )?;
+    println!(
+        "{}: wrote {} trajectories ({} in the dataset); {} paired frames, {} ticks dropped; \
+         left {:?}, right {:?}",
+        session.ended_by,
+        session.written,
+        session.total,
+        session.paired,
+        session.dropped,
+        session.health[0],
+        session.health[1]
+    );
     Ok(())
 }
 

@@ -33,18 +33,18 @@ fn f32_bytes(v: &[f32]) -> Vec<u8> {
     v.iter().flat_map(|x| x.to_le_bytes()).collect()
 }
 
-/// Logs `obs` (and the normal force that made it, N) under `base`, at the stream's current time.
+/// Logs `obs` (and the normal force that made it, N, where it is known) under `base`, at the
+/// stream's current time.
 pub fn log_observation(
     rec: &RecordingStream,
     base: &str,
-    normal_force: f64,
+    normal_force: Option<f64>,
     obs: &Observation,
     daimon: &DaimonParams,
 ) -> Result<()> {
-    rec.log(
-        format!("{base}/normal_force_n"),
-        &rerun::Scalars::single(normal_force),
-    )?;
+    if let Some(n) = normal_force {
+        rec.log(format!("{base}/normal_force_n"), &rerun::Scalars::single(n))?;
+    }
     match obs {
         Observation::Daimon(o) => {
             let n = DAIMON_SIZE as u32;
@@ -197,10 +197,20 @@ pub fn log_trajectory(
     for f in 0..shard.frames() {
         rec.set_time_sequence("frame", f as i64);
         rec.set_duration_secs("sim_time", time[f]);
-        rec.log("world/indentor", &transform(&pose[7 * f..7 * f + 7]))?;
+        // A recorded trajectory has no poses or forces (NaN): only the signals are logged.
+        let measured = pose[7 * f..7 * f + 7].iter().all(|v| v.is_finite())
+            && pads[14 * f..14 * f + 14].iter().all(|v| v.is_finite());
+        if measured {
+            rec.log("world/indentor", &transform(&pose[7 * f..7 * f + 7]))?;
+        }
         rec.log("contact", &rerun::Scalars::single(contact[f] as u8 as f64))?;
         for (s, (side, _)) in sides.iter().enumerate() {
             let base = format!("world/gripper/{side}_pad");
+            let obs = shard.observation(s, f);
+            if !measured {
+                log_observation(rec, &format!("{base}/{}", obs.kind()), None, &obs, daimon)?;
+                continue;
+            }
             rec.log(
                 base.as_str(),
                 &transform(&pads[14 * f + 7 * s..14 * f + 7 * s + 7]),
@@ -226,7 +236,6 @@ pub fn log_trajectory(
                 format!("{base}/force"),
                 &rerun::Arrows3D::from_vectors([[0.0, 0.0, -len]]).with_origins([[cx, cy, len]]),
             )?;
-            let obs = shard.observation(s, f);
             if let Observation::EFlesh(e) = &obs {
                 let origins: Vec<[f32; 3]> = eflesh
                     .magnetometers
@@ -247,7 +256,13 @@ pub fn log_trajectory(
                     &rerun::Arrows3D::from_vectors(vectors).with_origins(origins),
                 )?;
             }
-            log_observation(rec, &format!("{base}/{}", obs.kind()), n, &obs, daimon)?;
+            log_observation(
+                rec,
+                &format!("{base}/{}", obs.kind()),
+                Some(n),
+                &obs,
+                daimon,
+            )?;
         }
     }
     Ok(())

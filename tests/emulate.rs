@@ -3,7 +3,6 @@
 
 #[allow(dead_code)]
 mod common;
-use common::err_line;
 
 use std::io::{BufRead, BufReader};
 use std::path::Path;
@@ -14,6 +13,10 @@ use sensor_models::{Observation, SensorKind, TactileSource};
 use tactx::assets::AssetPaths;
 
 const PRESET: &str = "seed = 5\n[grasp]\nepisodes_per_indentor = 1\n";
+/// The grasp sampled at 1000 Hz, as the emulator is run (fast) in these tests: `--rate`
+/// equal to the preset's rate keeps the preset's frame counts.
+const PRESET_FAST: &str =
+    "seed = 5\n[protocol]\nframe_rate = 1000.0\n[grasp]\nepisodes_per_indentor = 1\n";
 
 fn exe() -> &'static str {
     env!("CARGO_BIN_EXE_tactx")
@@ -33,12 +36,21 @@ fn the_driver_decodes_the_emulated_eflesh_as_simulated() {
     }
     let tmp = tempfile::tempdir().unwrap();
     let preset = tmp.path().join("emu.toml");
-    std::fs::write(&preset, PRESET).unwrap();
+    std::fs::write(&preset, PRESET_FAST).unwrap();
     for mode in ["binary", "text"] {
         let mut child = Command::new(exe())
             .args(["emulate", "--sensor", "eflesh", "--mode", mode])
             .args(["--indentor", "small_ball", "--indentor", "square"])
-            .args(["--episodes", "2", "--rate", "1000", "--delay", "0.5"])
+            .args([
+                "--episodes",
+                "2",
+                "--rate",
+                "1000",
+                "--delay",
+                "0.5",
+                "--idle",
+                "0",
+            ])
             .args(["--config", preset.to_str().unwrap()])
             .args(["--assets", assets().to_str().unwrap()])
             .stdout(Stdio::piped())
@@ -85,6 +97,7 @@ fn the_driver_decodes_the_emulated_eflesh_as_simulated() {
                 SensorKind::EFlesh,
                 name,
                 episode as u64,
+                0,
             )
             .unwrap()
             {
@@ -113,13 +126,93 @@ fn the_driver_decodes_the_emulated_eflesh_as_simulated() {
             }
         }
     }
-    let e = err_line(
-        &Command::new(exe())
-            .args(["emulate", "--sensor", "daimon", "--episodes", "1"])
-            .output()
-            .unwrap(),
+}
+
+#[test]
+fn the_daimon_driver_decodes_the_emulated_frame_stream_as_simulated() {
+    let tmp = tempfile::tempdir().unwrap();
+    let preset = tmp.path().join("emu.toml");
+    std::fs::write(&preset, PRESET_FAST).unwrap();
+    let sock = tmp.path().join("daimon.sock");
+    let mut child = Command::new(exe())
+        .args(["emulate", "--sensor", "daimon", "--indentor", "large_ball"])
+        .args([
+            "--episodes",
+            "1",
+            "--rate",
+            "1000",
+            "--delay",
+            "0",
+            "--idle",
+            "0",
+        ])
+        .args(["--listen", sock.to_str().unwrap()])
+        .args(["--config", preset.to_str().unwrap()])
+        .args(["--assets", assets().to_str().unwrap()])
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    assert!(
+        line.contains("emulating daimon (frame stream")
+            && line.trim().ends_with(sock.to_str().unwrap()),
+        "{line}"
     );
-    assert!(e.contains("no serial wire format"), "{e}");
+    let zero = 4;
+    let stream = hardware::driver::open_frame_stream(sock.to_str().unwrap()).unwrap();
+    let mut driver = hardware::driver::DaimonDriver::new("daimon", stream, zero);
+    let mut got = Vec::new();
+    while let Some(s) = driver.next_sample().unwrap() {
+        let Observation::Daimon(o) = s.observation else {
+            panic!()
+        };
+        got.push(o.image);
+    }
+    assert!(child.wait().unwrap().success());
+    assert_eq!(driver.stats().resyncs, 0);
+
+    let a = AssetPaths::new(assets());
+    let sim = sim::Simulator::load(&a.gripper(), &a.indentors()).unwrap();
+    let sensors = tactx::sensors::SensorSet::load(&a.sensors()).unwrap();
+    let mut exp = tactx::experiment::Experiment::load(&preset).unwrap();
+    exp.protocol.frame_rate = 1000.0;
+    let sent: Vec<Vec<f32>> = tactx::emulate::episode_observations(
+        &sim,
+        &sensors,
+        &exp,
+        SensorKind::Daimon,
+        "large_ball",
+        0,
+        0,
+    )
+    .unwrap()
+    .into_iter()
+    .map(|o| match o {
+        Observation::Daimon(d) => d.image,
+        _ => unreachable!(),
+    })
+    .collect();
+    assert_eq!(got.len(), sent.len() - zero);
+    let n = sent[0].len();
+    let base: Vec<f64> = (0..n)
+        .map(|k| sent[..zero].iter().map(|f| f[k] as f64).sum::<f64>() / zero as f64)
+        .collect();
+    let mut peak = 0f32;
+    for (g, s) in got.iter().zip(&sent[zero..]) {
+        for k in 0..n {
+            assert!(
+                (g[k] as f64 - (s[k] as f64 - base[k])).abs() < 1e-5,
+                "value {k}"
+            );
+            if k % 3 == 0 {
+                peak = peak.max(g[k]);
+            }
+        }
+    }
+    assert!(peak > 0.05, "the grasp reaches the stream: {peak} mm");
 }
 
 #[test]
@@ -160,6 +253,7 @@ fn a_simulated_finger_is_a_tactile_source_like_a_device() {
                 SensorKind::FlexiTac,
                 &names[e],
                 e as u64,
+                0,
             )
             .unwrap()
         })
@@ -180,4 +274,88 @@ fn a_simulated_finger_is_a_tactile_source_like_a_device() {
         )
         .is_err()
     );
+}
+
+/// README's vendor-side lines, run as written (with a `fields()` of known values), feed the
+/// Daimon driver.
+#[test]
+fn the_readme_vendor_lines_feed_the_daimon_driver() {
+    let readme =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
+    let block = readme
+        .split("<!-- daimon-vendor -->")
+        .nth(1)
+        .and_then(|s| s.split("<!-- /daimon-vendor -->").next())
+        .expect("README has the vendor block");
+    let code = block
+        .trim()
+        .trim_start_matches("```python")
+        .trim_end_matches("```");
+    let tmp = tempfile::tempdir().unwrap();
+    let sock = tmp.path().join("d.sock");
+    // Six 60 x 80 fields: depth k * 0.1 mm plus a column ramp, shear x 0.01 mm, shear y 0.
+    let script = format!(
+        "import numpy as np\n\
+         def fields():\n    \
+             for k in range(6):\n        \
+                 d = np.full((60, 80), 0.1 * k) + np.linspace(0, 0.79, 80)[None, :]\n        \
+                 yield d, np.full((60, 80), 0.01), np.zeros((60, 80))\n{}",
+        code.replace("/tmp/daimon.sock", sock.to_str().unwrap())
+    );
+    let py = tmp.path().join("vendor.py");
+    std::fs::write(&py, script).unwrap();
+    let mut child = match Command::new("python3")
+        .arg(&py)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+    {
+        Ok(c) => c,
+        Err(e) => panic!("python3 is needed for this test (.ci/run installs numpy): {e}"),
+    };
+    let start = std::time::Instant::now();
+    while !sock.exists() {
+        if let Some(status) = child.try_wait().unwrap() {
+            let mut err = String::new();
+            std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut err).unwrap();
+            panic!(
+                "the vendor script ended ({status}) before listening (.ci/run installs numpy):\n{err}"
+            );
+        }
+        assert!(
+            start.elapsed().as_secs() < 20,
+            "the vendor script never listened"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let stream = loop {
+        match hardware::driver::open_frame_stream(sock.to_str().unwrap()) {
+            Ok(s) => break s,
+            Err(e) => {
+                assert!(start.elapsed().as_secs() < 20, "{e}");
+                std::thread::sleep(std::time::Duration::from_millis(20));
+            }
+        }
+    };
+    let mut driver = hardware::driver::DaimonDriver::new("vendor", stream, 1);
+    let mut got = Vec::new();
+    while let Some(s) = driver.next_sample().unwrap() {
+        let Observation::Daimon(o) = s.observation else {
+            panic!()
+        };
+        got.push(o.image);
+    }
+    assert!(child.wait().unwrap().success());
+    assert_eq!(got.len(), 5, "six fields, the first taken as the baseline");
+    for (k, img) in got.iter().enumerate() {
+        // Zeroed against the first field: depth (k + 1) * 0.1 mm everywhere, shear 0.
+        for (i, v) in img.iter().enumerate() {
+            let want = if i % 3 == 0 {
+                (k + 1) as f32 * 0.1
+            } else {
+                0.0
+            };
+            assert!((v - want).abs() < 1e-5, "frame {k}, value {i}: {v}");
+        }
+    }
+    assert_eq!(driver.stats().resyncs, 0);
 }

@@ -1,0 +1,887 @@
+//! `tactx record`: paired data from two real sensors (or anything else behind a
+//! [`TactileSource`]) into a dataset in exactly the format `tactx generate` writes.
+//!
+//! - **Pairing** (the paper's Appendix A): both streams are read on one host clock and
+//!   resampled to a matched rate; at each tick each stream's sample nearest in time is taken,
+//!   and a tick where either is farther than the tolerance is dropped (and counted).
+//! - **Contact gating**: every paired frame is labelled with the same gate as generated data
+//!   ([`contact_gate`]).
+//! - **Trajectories**: one grasp is one trajectory: it opens `lead_s` before the first contact
+//!   frame and closes `lead_s` after the last, once contact has been off for `gap_s` (or at
+//!   `max_trajectory_s`); idle time between grasps is not stored.
+//! - **Writing**: each trajectory's shard is written atomically, then the manifest
+//!   (atomically, with the trajectory appended), so an interruption, a device that
+//!   disappears or Ctrl-C never loses a trajectory already written; a rerun appends to the
+//!   same dataset.
+//!
+//! A recorded shard has the generated shard's tensors; what a real rig does not measure
+//! (pad opening, grasp force, normal forces, poses) is NaN.
+
+use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, bail};
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+use sensor_models::{Health, Observation, Sample, SensorKind, TactileSource};
+
+use crate::dataset::DatasetError;
+use crate::dataset::generate::{CHANNELS, ROTATION, split_of};
+use crate::dataset::manifest::{Dataset, FORMAT, Manifest, TrajectoryEntry};
+use crate::dataset::pairing::{Mounting, contact_gate};
+use crate::dataset::shard::{ShardData, serialize, write_atomic};
+
+/// The settings of a recorded dataset: stored as its manifest's `config`, and the same for
+/// every session that appends to it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RecordConfig {
+    /// Seed of the episode-level split draw.
+    pub seed: u64,
+    /// Fraction of trajectories in the validation split.
+    pub val_fraction: f64,
+    /// Matched rate both streams are resampled to (Hz).
+    pub rate_hz: f64,
+    /// Largest distance between a tick and a stream's nearest sample (s).
+    pub tolerance_s: f64,
+    /// No-contact time that ends a trajectory (s).
+    pub gap_s: f64,
+    /// No-contact time kept before the first and after the last contact frame (s).
+    pub lead_s: f64,
+    /// Longest trajectory (s); a longer grasp is cut into several.
+    pub max_trajectory_s: f64,
+}
+
+impl Default for RecordConfig {
+    fn default() -> Self {
+        Self {
+            seed: 0,
+            val_fraction: 0.2,
+            rate_hz: 30.0,
+            tolerance_s: 1.0 / 60.0,
+            gap_s: 1.0,
+            lead_s: 0.5,
+            max_trajectory_s: 60.0,
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct ConfigFile<'a> {
+    record: &'a RecordConfig,
+}
+
+impl RecordConfig {
+    /// Checks every field, naming the one that is wrong.
+    pub fn validate(&self) -> Result<()> {
+        let pos = |name: &str, v: f64| -> Result<()> {
+            if !(v.is_finite() && v > 0.0) {
+                bail!("record.{name}: expected a positive number, got {v}");
+            }
+            Ok(())
+        };
+        pos("rate_hz", self.rate_hz)?;
+        pos("tolerance_s", self.tolerance_s)?;
+        pos("gap_s", self.gap_s)?;
+        pos("max_trajectory_s", self.max_trajectory_s)?;
+        if !(self.lead_s.is_finite() && self.lead_s >= 0.0) {
+            bail!("record.lead_s: expected seconds >= 0, got {}", self.lead_s);
+        }
+        if !(0.0..1.0).contains(&self.val_fraction) {
+            bail!(
+                "record.val_fraction: expected 0 <= f < 1, got {}",
+                self.val_fraction
+            );
+        }
+        Ok(())
+    }
+
+    /// The manifest's `config` text.
+    pub fn to_toml(&self) -> String {
+        format!(
+            "# Recorded with tactx record: pairing, gating and segmentation settings.\n{}",
+            toml::to_string(&ConfigFile { record: self }).expect("plain fields")
+        )
+    }
+
+    fn frames(&self, seconds: f64) -> usize {
+        (seconds * self.rate_hz).round() as usize
+    }
+}
+
+/// Which sensor on which device: `eflesh:/dev/ttyUSB0`, `flexitac:/dev/ttyACM0`,
+/// `daimon:/run/daimon.sock` or `daimon:127.0.0.1:5555`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct DeviceSpec {
+    /// The sensor.
+    pub kind: SensorKind,
+    /// Serial device, socket path or `host:port`.
+    pub address: String,
+}
+
+impl std::str::FromStr for DeviceSpec {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (kind, address) = s.split_once(':').ok_or_else(|| {
+            format!(
+                "{s}: expected SENSOR:DEVICE, e.g. eflesh:/dev/ttyUSB0 or daimon:127.0.0.1:5555"
+            )
+        })?;
+        let kind = match kind {
+            "daimon" => SensorKind::Daimon,
+            "eflesh" => SensorKind::EFlesh,
+            "flexitac" => SensorKind::FlexiTac,
+            k => {
+                return Err(format!(
+                    "{s}: unknown sensor {k}; expected daimon, eflesh or flexitac"
+                ));
+            }
+        };
+        if address.is_empty() {
+            return Err(format!("{s}: no device after the sensor"));
+        }
+        Ok(Self {
+            kind,
+            address: address.to_string(),
+        })
+    }
+}
+
+/// How the devices are read.
+#[derive(Debug, Clone)]
+pub struct DeviceOptions {
+    /// eFlesh board mode.
+    pub eflesh_mode: hardware::driver::EFleshMode,
+    /// eFlesh serial rate (baud).
+    pub eflesh_baud: u32,
+    /// FlexiTac pad layout.
+    pub flexitac_layout: hardware::flexitac::Layout,
+    /// The 12 x 16 window of a larger FlexiTac pad (row, column).
+    pub flexitac_origin: (usize, usize),
+    /// FlexiTac serial rate (baud).
+    pub flexitac_baud: u32,
+    /// Frames the eFlesh and Daimon baselines are the mean of (FlexiTac's host takes the
+    /// median of its first 30, as its public software does).
+    pub zero_frames: usize,
+}
+
+impl Default for DeviceOptions {
+    fn default() -> Self {
+        Self {
+            eflesh_mode: hardware::driver::EFleshMode::Binary,
+            eflesh_baud: 115_200,
+            flexitac_layout: hardware::flexitac::Layout::R12X16,
+            flexitac_origin: (0, 0),
+            flexitac_baud: 2_000_000,
+            zero_frames: 30,
+        }
+    }
+}
+
+/// Opens the driver of `spec`, its samples timestamped from `epoch`.
+pub fn open_device(
+    spec: &DeviceSpec,
+    opts: &DeviceOptions,
+    epoch: Instant,
+) -> Result<Box<dyn TactileSource>> {
+    use hardware::driver::*;
+    let a = &spec.address;
+    Ok(match spec.kind {
+        SensorKind::EFlesh => Box::new(
+            EFleshDriver::new(
+                a,
+                open_serial(a, opts.eflesh_baud).map_err(anyhow::Error::msg)?,
+                opts.eflesh_mode,
+                opts.zero_frames,
+            )
+            .with_epoch(epoch),
+        ),
+        SensorKind::FlexiTac => Box::new(
+            FlexiTacDriver::new(
+                a,
+                open_serial(a, opts.flexitac_baud).map_err(anyhow::Error::msg)?,
+                opts.flexitac_layout,
+                opts.flexitac_origin,
+            )
+            .map_err(anyhow::Error::msg)?
+            .with_epoch(epoch),
+        ),
+        SensorKind::Daimon => Box::new(
+            DaimonDriver::new(
+                a,
+                open_frame_stream(a).map_err(anyhow::Error::msg)?,
+                opts.zero_frames,
+            )
+            .with_epoch(epoch),
+        ),
+    })
+}
+
+/// One paired frame at a tick of the matched rate.
+#[derive(Debug, Clone)]
+pub struct PairedFrame {
+    /// The tick (s, on the host clock).
+    pub time: f64,
+    /// Left and right observations.
+    pub obs: [Observation; 2],
+    /// The contact gate's label.
+    pub contact: bool,
+}
+
+/// Nearest-timestamp pairing of two streams at a matched rate.
+#[derive(Debug)]
+pub struct Pairer {
+    period: f64,
+    tolerance: f64,
+    queues: [VecDeque<Sample>; 2],
+    ended: [bool; 2],
+    start: Option<f64>,
+    tick: u64,
+    /// Ticks dropped because a stream had no sample within the tolerance.
+    pub dropped: u64,
+}
+
+impl Pairer {
+    /// Pairing at `rate_hz`, each sample within `tolerance_s` of its tick.
+    pub fn new(rate_hz: f64, tolerance_s: f64) -> Self {
+        Self {
+            period: 1.0 / rate_hz,
+            tolerance: tolerance_s,
+            queues: Default::default(),
+            ended: [false; 2],
+            start: None,
+            tick: 0,
+            dropped: 0,
+        }
+    }
+
+    /// A sample of stream `side` (0 left, 1 right); samples of one stream come in time order.
+    pub fn push(&mut self, side: usize, s: Sample) {
+        self.queues[side].push_back(s);
+    }
+
+    /// Stream `side` has ended: its last samples are paired without waiting for later ones.
+    pub fn end(&mut self, side: usize) {
+        self.ended[side] = true;
+    }
+
+    /// The nearest sample of `side` to `t`, once it is known (a later sample arrived, or the
+    /// stream ended); older samples are dropped.
+    fn nearest(&mut self, side: usize, t: f64) -> Option<Option<usize>> {
+        let q = &mut self.queues[side];
+        let later = q.iter().position(|s| s.time_s >= t);
+        if later.is_none() && !self.ended[side] {
+            return None;
+        }
+        let best = (0..q.len())
+            .min_by(|&a, &b| (q[a].time_s - t).abs().total_cmp(&(q[b].time_s - t).abs()));
+        // Samples before the best can be nearest to no later tick.
+        if let Some(b) = best {
+            q.drain(..b);
+        }
+        Some(best.map(|_| 0))
+    }
+
+    /// Every paired frame that can be formed now, in tick order.
+    pub fn pop(&mut self) -> Vec<PairedFrame> {
+        let mut out = Vec::new();
+        if self.start.is_none() {
+            match (self.queues[0].front(), self.queues[1].front()) {
+                (Some(a), Some(b)) => self.start = Some(a.time_s.max(b.time_s)),
+                _ => return out,
+            }
+        }
+        let start = self.start.expect("set above");
+        loop {
+            let t = start + self.tick as f64 * self.period;
+            let (Some(a), Some(b)) = (self.nearest(0, t), self.nearest(1, t)) else {
+                break;
+            };
+            let (Some(a), Some(b)) = (a, b) else {
+                break; // a stream ended with nothing left
+            };
+            let (sa, sb) = (&self.queues[0][a], &self.queues[1][b]);
+            // A stream that ended before this tick has nothing more to pair.
+            let over = |ended: bool, s: &Sample| ended && s.time_s < t - self.tolerance;
+            if over(self.ended[0], sa) || over(self.ended[1], sb) {
+                break;
+            }
+            self.tick += 1;
+            if (sa.time_s - t).abs() > self.tolerance || (sb.time_s - t).abs() > self.tolerance {
+                self.dropped += 1;
+                continue;
+            }
+            let obs = [sa.observation.clone(), sb.observation.clone()];
+            out.push(PairedFrame {
+                time: t,
+                contact: contact_gate([&obs[0], &obs[1]]),
+                obs,
+            });
+        }
+        out
+    }
+}
+
+/// Cuts the paired stream into trajectories, one per grasp.
+#[derive(Debug)]
+pub struct Segmenter {
+    lead: usize,
+    gap: usize,
+    max: usize,
+    recent: VecDeque<PairedFrame>,
+    active: Vec<PairedFrame>,
+    last_contact: usize,
+}
+
+impl Segmenter {
+    /// Segmentation with `cfg`'s lead, gap and longest trajectory.
+    pub fn new(cfg: &RecordConfig) -> Self {
+        Self {
+            lead: cfg.frames(cfg.lead_s),
+            gap: cfg.frames(cfg.gap_s).max(1),
+            max: cfg.frames(cfg.max_trajectory_s).max(1),
+            recent: VecDeque::new(),
+            active: Vec::new(),
+            last_contact: 0,
+        }
+    }
+
+    /// Whether a trajectory is open (a grasp is under way).
+    pub fn in_contact(&self) -> bool {
+        !self.active.is_empty()
+    }
+
+    /// Takes the next paired frame; returns a trajectory when one has closed.
+    pub fn push(&mut self, f: PairedFrame) -> Option<Vec<PairedFrame>> {
+        if self.active.is_empty() {
+            if f.contact {
+                self.active.extend(self.recent.drain(..));
+                self.last_contact = self.active.len();
+                self.active.push(f);
+            } else {
+                self.recent.push_back(f);
+                while self.recent.len() > self.lead {
+                    self.recent.pop_front();
+                }
+            }
+            return None;
+        }
+        if f.contact {
+            self.last_contact = self.active.len();
+        }
+        self.active.push(f);
+        let idle = self.active.len() - 1 - self.last_contact;
+        if idle >= self.gap || self.active.len() >= self.max {
+            return self.close();
+        }
+        None
+    }
+
+    /// Closes the open trajectory, if any (at the end of a session): up to `lead` frames
+    /// after its last contact are kept, the rest go back to the idle history.
+    pub fn close(&mut self) -> Option<Vec<PairedFrame>> {
+        if self.active.is_empty() {
+            return None;
+        }
+        let keep = (self.last_contact + 1 + self.lead).min(self.active.len());
+        let rest = self.active.split_off(keep);
+        self.recent = rest.into_iter().collect();
+        while self.recent.len() > self.lead {
+            self.recent.pop_front();
+        }
+        Some(std::mem::take(&mut self.active))
+    }
+}
+
+/// Marks every channel the rig does not measure (CHANNELS has the rest).
+pub const RECORDED: &str = "recorded (tactx record): opening, grasp_force, normal_force, indentor_pose and pad_poses are NaN (not measured); time is the host clock from the trajectory's first frame";
+
+/// A dataset folder that recorded trajectories are appended to.
+#[derive(Debug)]
+pub struct Appender {
+    dir: PathBuf,
+    manifest: Manifest,
+}
+
+impl Appender {
+    /// Opens `dir` for appending (creating the dataset if it has no manifest yet). A dataset
+    /// of other settings, or generated rather than recorded, is refused in one line.
+    pub fn open(
+        dir: &Path,
+        cfg: &RecordConfig,
+        eflesh_magnetometers: Vec<[f64; 2]>,
+    ) -> Result<Self> {
+        let config = cfg.to_toml();
+        let config_sha256 = format!("{:x}", Sha256::digest(config.as_bytes()));
+        let out_err = |what: String| DatasetError::Output {
+            path: dir.to_path_buf(),
+            what,
+        };
+        let manifest = if dir.join("manifest.json").exists() {
+            let ds = Dataset::open(dir)?;
+            if ds.manifest.config_sha256 != config_sha256 {
+                return Err(out_err(format!(
+                    "holds a dataset of other settings; append with the same settings ({}) or choose another --out",
+                    ds.manifest
+                        .config
+                        .lines()
+                        .filter(|l| !l.starts_with('#') && l.contains('='))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ))
+                .into());
+            }
+            if ds.manifest.eflesh_magnetometers != eflesh_magnetometers {
+                return Err(
+                    out_err("was recorded with another eFlesh magnetometer layout".into()).into(),
+                );
+            }
+            ds.manifest
+        } else {
+            Manifest {
+                format: FORMAT.into(),
+                config,
+                config_sha256,
+                eflesh_magnetometers,
+                channels: CHANNELS
+                    .iter()
+                    .map(|s| s.to_string())
+                    .chain([RECORDED.to_string()])
+                    .collect(),
+                rotation: ROTATION.into(),
+                trajectories: Vec::new(),
+            }
+        };
+        std::fs::create_dir_all(dir.join("shards"))
+            .map_err(|e| out_err(format!("cannot create the output folder: {e}")))?;
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            manifest,
+        })
+    }
+
+    /// Trajectories in the dataset.
+    pub fn trajectories(&self) -> usize {
+        self.manifest.trajectories.len()
+    }
+
+    /// The manifest as written.
+    pub fn manifest(&self) -> &Manifest {
+        &self.manifest
+    }
+
+    /// Writes one trajectory (its shard, then the manifest with it appended).
+    pub fn append(
+        &mut self,
+        mounting: Mounting,
+        object: &str,
+        object_id: usize,
+        frames: &[PairedFrame],
+        cfg: &RecordConfig,
+    ) -> Result<&TrajectoryEntry> {
+        if frames.is_empty() {
+            bail!("a trajectory needs at least one frame");
+        }
+        let id = self
+            .manifest
+            .trajectories
+            .iter()
+            .map(|t| t.id + 1)
+            .max()
+            .unwrap_or(0);
+        let rel = format!("shards/traj-{id:06}.safetensors");
+        let path = self.dir.join(&rel);
+        let n = frames.len();
+        let t0 = frames[0].time;
+        let nan = f64::NAN;
+        let data = ShardData {
+            sensors: [mounting.left, mounting.right],
+            time: frames.iter().map(|f| f.time - t0).collect(),
+            opening: vec![nan; n],
+            grasp_force: vec![nan; n],
+            normal_force: vec![[nan; 2]; n],
+            indentor_pose: vec![[nan; 7]; n],
+            pad_poses: vec![[[nan; 7]; 2]; n],
+            contact: frames.iter().map(|f| f.contact).collect(),
+            obs: [
+                frames.iter().map(|f| f.obs[0].clone()).collect(),
+                frames.iter().map(|f| f.obs[1].clone()).collect(),
+            ],
+            config_sha256: self.manifest.config_sha256.clone(),
+        };
+        let bytes = serialize(&data)?;
+        write_atomic(&path, &bytes).map_err(|e| DatasetError::Output {
+            path: path.clone(),
+            what: format!("cannot write: {e}"),
+        })?;
+        self.manifest.trajectories.push(TrajectoryEntry {
+            id,
+            shard: rel,
+            bytes: bytes.len() as u64,
+            mounting: mounting.label(),
+            pair: mounting.pair(),
+            left: mounting.left,
+            right: mounting.right,
+            object_id,
+            object: object.to_string(),
+            split: split_of(cfg.seed, id, cfg.val_fraction),
+            time: data.time,
+            contact: data.contact.iter().map(|&c| u8::from(c)).collect(),
+        });
+        let text = serde_json::to_string(&self.manifest)?;
+        let mpath = self.dir.join("manifest.json");
+        write_atomic(&mpath, text.as_bytes()).map_err(|e| DatasetError::Output {
+            path: mpath,
+            what: format!("cannot write: {e}"),
+        })?;
+        Ok(self.manifest.trajectories.last().expect("just pushed"))
+    }
+}
+
+/// When a session stops.
+#[derive(Debug, Clone, Default)]
+pub struct StopWhen {
+    /// After this many trajectories of this session.
+    pub trajectories: Option<usize>,
+    /// After this long (s).
+    pub duration_s: Option<f64>,
+}
+
+/// What happened during a session, for the caller to print.
+#[derive(Debug, Clone)]
+pub enum Event {
+    /// Both sources are zeroed and streaming.
+    Streaming,
+    /// A trajectory was written.
+    Wrote {
+        /// Its id in the dataset.
+        id: u64,
+        /// Frames.
+        frames: usize,
+        /// Contact frames.
+        contact: usize,
+    },
+}
+
+/// The outcome of a session.
+#[derive(Debug, Clone)]
+pub struct Session {
+    /// Trajectories this session wrote.
+    pub written: usize,
+    /// Trajectories in the dataset now.
+    pub total: usize,
+    /// Paired frames seen.
+    pub paired: u64,
+    /// Ticks dropped by the pairing (a stream had no sample within the tolerance).
+    pub dropped: u64,
+    /// Each source's health at the end, left then right.
+    pub health: [Health; 2],
+    /// Why the session ended.
+    pub ended_by: String,
+}
+
+enum Msg {
+    Sample(usize, Sample),
+    End(usize, Option<String>),
+}
+
+/// Records from `sources` (left, right) into `appender` until `stop` is set (Ctrl-C), a
+/// stop condition is met, or a source ends. The open trajectory is closed and written
+/// first in every case; a source that failed is then an error naming it, with the count of
+/// what was kept.
+#[allow(clippy::too_many_arguments)]
+pub fn record(
+    sources: [Box<dyn TactileSource>; 2],
+    appender: &mut Appender,
+    cfg: &RecordConfig,
+    object: (&str, usize),
+    stop: &AtomicBool,
+    when: &StopWhen,
+    mut on_event: impl FnMut(&Event),
+) -> Result<Session> {
+    cfg.validate()?;
+    let mounting = Mounting {
+        left: sources[0].kind(),
+        right: sources[1].kind(),
+    };
+    if mounting.left == mounting.right {
+        bail!(
+            "--left and --right are both {}: a pair needs two different sensors",
+            mounting.left
+        );
+    }
+    let names = [sources[0].name().to_string(), sources[1].name().to_string()];
+    let health: [Arc<Mutex<Health>>; 2] = [0, 1].map(|_| Arc::new(Mutex::new(Health::Zeroing)));
+    let (tx, rx) = mpsc::channel();
+    for (side, mut src) in sources.into_iter().enumerate() {
+        let (tx, health) = (tx.clone(), health[side].clone());
+        // Readers block in the driver; they end with their stream, or at the first send
+        // after the session is over.
+        std::thread::spawn(move || {
+            loop {
+                let r = src.next_sample();
+                *health.lock().expect("not poisoned") = src.health();
+                let msg = match r {
+                    Ok(Some(s)) => Msg::Sample(side, s),
+                    Ok(None) => Msg::End(side, None),
+                    Err(e) => Msg::End(side, Some(e.to_string())),
+                };
+                let last = matches!(msg, Msg::End(..));
+                if tx.send(msg).is_err() || last {
+                    break;
+                }
+            }
+        });
+    }
+    drop(tx);
+    let mut pairer = Pairer::new(cfg.rate_hz, cfg.tolerance_s);
+    let mut seg = Segmenter::new(cfg);
+    let started = Instant::now();
+    let (mut written, mut paired, mut streaming) = (0usize, 0u64, false);
+    let mut failure: Option<String> = None;
+    let mut ended = [false; 2];
+    let mut write = |traj: Vec<PairedFrame>,
+                     written: &mut usize,
+                     on_event: &mut dyn FnMut(&Event)|
+     -> Result<()> {
+        let e = appender.append(mounting, object.0, object.1, &traj, cfg)?;
+        *written += 1;
+        on_event(&Event::Wrote {
+            id: e.id,
+            frames: traj.len(),
+            contact: traj.iter().filter(|f| f.contact).count(),
+        });
+        Ok(())
+    };
+    let ended_by = loop {
+        if stop.load(Ordering::SeqCst) {
+            break "interrupted".to_string();
+        }
+        if when.trajectories.is_some_and(|n| written >= n) {
+            break format!("{written} trajectories recorded");
+        }
+        if when
+            .duration_s
+            .is_some_and(|d| started.elapsed().as_secs_f64() >= d)
+        {
+            break "the duration elapsed".to_string();
+        }
+        match rx.recv_timeout(Duration::from_millis(50)) {
+            Ok(Msg::Sample(side, s)) => {
+                if !streaming && !pairer.queues[1 - side].is_empty() {
+                    streaming = true;
+                    on_event(&Event::Streaming);
+                }
+                pairer.push(side, s);
+            }
+            Ok(Msg::End(side, err)) => {
+                pairer.end(side);
+                ended[side] = true;
+                if let Some(e) = err {
+                    failure = Some(e);
+                }
+            }
+            Err(mpsc::RecvTimeoutError::Timeout) => {}
+            Err(mpsc::RecvTimeoutError::Disconnected) => {}
+        }
+        for f in pairer.pop() {
+            paired += 1;
+            if let Some(traj) = seg.push(f) {
+                write(traj, &mut written, &mut on_event)?;
+            }
+        }
+        if let Some(side) = (0..2).find(|&s| ended[s]) {
+            break match &failure {
+                Some(e) => e.clone(),
+                None => format!("{} {}: end of stream", ["left", "right"][side], names[side]),
+            };
+        }
+    };
+    // Whatever is open ends here, cleanly.
+    pairer.end(0);
+    pairer.end(1);
+    for f in pairer.pop() {
+        paired += 1;
+        if let Some(traj) = seg.push(f) {
+            write(traj, &mut written, &mut on_event)?;
+        }
+    }
+    if let Some(traj) = seg.close() {
+        write(traj, &mut written, &mut on_event)?;
+    }
+    let session = Session {
+        written,
+        total: appender.trajectories(),
+        paired,
+        dropped: pairer.dropped,
+        health: [0, 1].map(|s| health[s].lock().expect("not poisoned").clone()),
+        ended_by,
+    };
+    if let Some(e) = failure {
+        bail!(
+            "{e}; the {} trajectories already written to {} are intact ({} this session)",
+            session.total,
+            appender.dir.display(),
+            session.written
+        );
+    }
+    Ok(session)
+}
+
+/// Resolves `object` in the indentor catalogue of `assets` (its id is its index, as in
+/// generated data).
+pub fn object_id(catalogue: &sim::IndentorCatalogue, object: &str) -> Result<usize> {
+    catalogue
+        .names()
+        .position(|n| n == object)
+        .with_context(|| {
+            format!(
+                "--object {object}: not in the indentor catalogue; expected one of {}",
+                catalogue.names().collect::<Vec<_>>().join(", ")
+            )
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sensor_models::{EFleshObservation, FlexiTacObservation};
+
+    fn ef(v: f32) -> Observation {
+        Observation::EFlesh(EFleshObservation { field_ut: [v; 15] })
+    }
+
+    fn ft(p: f32) -> Observation {
+        Observation::FlexiTac(FlexiTacObservation {
+            raw: vec![0; 192],
+            pressure: vec![p; 192],
+        })
+    }
+
+    fn sample(t: f64, o: Observation) -> Sample {
+        Sample {
+            time_s: t,
+            observation: o,
+        }
+    }
+
+    #[test]
+    fn pairing_takes_the_nearest_sample_of_each_stream_at_each_tick() {
+        let mut p = Pairer::new(10.0, 0.03);
+        // Left at 50 Hz, values = time; right at 20 Hz with a 7 ms offset.
+        for k in 0..50 {
+            let t = k as f64 * 0.02;
+            p.push(0, sample(t, ef(t as f32)));
+        }
+        for k in 0..20 {
+            let t = 0.007 + k as f64 * 0.05;
+            p.push(1, sample(t, ft(t as f32)));
+        }
+        p.end(0);
+        p.end(1);
+        let frames = p.pop();
+        assert!(frames.len() >= 9, "{}", frames.len());
+        for (k, f) in frames.iter().enumerate() {
+            let t = 0.007 + k as f64 * 0.1;
+            assert!((f.time - t).abs() < 1e-9);
+            let (Observation::EFlesh(l), Observation::FlexiTac(r)) = (&f.obs[0], &f.obs[1]) else {
+                panic!()
+            };
+            // The nearest left sample is on the 20 ms grid, within 10 ms.
+            assert!((l.field_ut[0] as f64 - t).abs() <= 0.01 + 1e-6, "{k}");
+            assert!((r.pressure[0] as f64 - t).abs() < 1e-6, "{k}");
+        }
+    }
+
+    #[test]
+    fn a_tick_without_a_sample_in_tolerance_is_dropped_not_invented() {
+        let mut p = Pairer::new(10.0, 0.02);
+        for k in 0..30 {
+            // The left stream has a hole from 70 to 130 ms.
+            if !(7..13).contains(&k) {
+                p.push(0, sample(k as f64 * 0.01, ef(0.0)));
+            }
+            p.push(1, sample(k as f64 * 0.01, ft(0.0)));
+        }
+        p.end(0);
+        p.end(1);
+        let times: Vec<f64> = p.pop().iter().map(|f| f.time).collect();
+        assert_eq!(p.dropped, 1, "{times:?}");
+        assert_eq!(times.len(), 3, "{times:?}");
+        assert!(times.iter().all(|&t| (t - 0.1).abs() > 1e-9), "{times:?}");
+    }
+
+    #[test]
+    fn a_grasp_becomes_one_trajectory_with_its_lead_and_tail() {
+        let cfg = RecordConfig {
+            rate_hz: 10.0,
+            gap_s: 0.5,
+            lead_s: 0.2,
+            ..Default::default()
+        };
+        let mut seg = Segmenter::new(&cfg);
+        let mut out = Vec::new();
+        // 10 idle, 6 contact, 2 idle, 3 contact, 10 idle, 4 contact then the session ends.
+        let pattern = [
+            (10, false),
+            (6, true),
+            (2, false),
+            (3, true),
+            (10, false),
+            (4, true),
+        ];
+        let mut k = 0;
+        for (n, c) in pattern {
+            for _ in 0..n {
+                let f = PairedFrame {
+                    time: k as f64 * 0.1,
+                    obs: [ef(0.0), ft(if c { 0.5 } else { 0.0 })],
+                    contact: c,
+                };
+                k += 1;
+                out.extend(seg.push(f));
+            }
+        }
+        out.extend(seg.close());
+        assert_eq!(
+            out.len(),
+            2,
+            "one grasp despite the short break, then the last"
+        );
+        let first = &out[0];
+        // 2 lead + 6 + 2 + 3 contact + 2 tail.
+        assert_eq!(first.len(), 15);
+        assert!((first[0].time - 0.8).abs() < 1e-9);
+        assert!(!first[0].contact && first[2].contact && !first[14].contact);
+        // The last grasp: 2 lead frames (the idle history), 4 contact, closed at the end.
+        assert_eq!(out[1].len(), 6);
+        assert!(out[1][5].contact);
+    }
+
+    #[test]
+    fn device_specs_name_what_is_wrong() {
+        let d: DeviceSpec = "daimon:127.0.0.1:5555".parse().unwrap();
+        assert_eq!(
+            (d.kind, d.address.as_str()),
+            (SensorKind::Daimon, "127.0.0.1:5555")
+        );
+        assert!(
+            "gelsight:/dev/x"
+                .parse::<DeviceSpec>()
+                .unwrap_err()
+                .contains("unknown sensor")
+        );
+        assert!(
+            "/dev/ttyUSB0"
+                .parse::<DeviceSpec>()
+                .unwrap_err()
+                .contains("SENSOR:DEVICE")
+        );
+    }
+}
