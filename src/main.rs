@@ -760,7 +760,7 @@ fn run_emulate(args: EmulateArgs) -> Result<()> {
     };
     // The device end: a pseudo-terminal for the serial sensors, a listening socket for the
     // Daimon frame stream (which waits for its reader to connect).
-    let (mut master, path, keep): (Box<dyn Write>, String, Box<dyn std::any::Any>) =
+    let (mut master, path, keep): (Box<dyn Write + Send>, String, Box<dyn std::any::Any>) =
         if wire == Wire::Daimon {
             let path = args.listen.clone().unwrap_or_else(|| {
                 std::env::temp_dir()
@@ -791,16 +791,28 @@ fn run_emulate(args: EmulateArgs) -> Result<()> {
         bail!("--idle: expected seconds >= 0, got {}", args.idle);
     }
     let idle_frames = (args.idle * args.rate).round() as usize;
-    let mut pacer = hardware::emulate::Pacer::new(args.rate);
-    let mut send = |o: &sensor_models::Observation| -> Result<()> {
-        master
-            .write_all(&tactx::emulate::wire_bytes(o, wire, &sensors)?)
-            .with_context(|| format!("{path}: cannot write"))?;
-        pacer.wait();
+    // The next episode is simulated while the current one streams, so the device never
+    // falls silent between grasps: frames go through a queue of about two seconds to a
+    // writer that paces them.
+    let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<u8>>(((2.0 * args.rate) as usize).max(16));
+    let rate = args.rate;
+    let device = path.clone();
+    let writer = std::thread::spawn(move || -> Result<()> {
+        let mut pacer = hardware::emulate::Pacer::new(rate);
+        for bytes in rx {
+            master.write_all(&bytes).map_err(|e| match e.kind() {
+                std::io::ErrorKind::TimedOut => {
+                    anyhow::anyhow!("{device}: no one is reading (write timed out)")
+                }
+                _ => anyhow::anyhow!("{device}: cannot write: {e}"),
+            })?;
+            pacer.wait();
+        }
+        master.flush()?;
         Ok(())
-    };
+    });
     let mut episode = 0u64;
-    while args.episodes.is_none_or(|n| episode < n) {
+    'episodes: while args.episodes.is_none_or(|n| episode < n) {
         let name = &names[episode as usize % names.len()];
         let rest = tactx::emulate::rest_observations(
             &sim,
@@ -820,11 +832,17 @@ fn run_emulate(args: EmulateArgs) -> Result<()> {
             finger,
         )?;
         for o in rest.iter().chain(&obs) {
-            send(o)?;
+            if tx
+                .send(tactx::emulate::wire_bytes(o, wire, &sensors)?)
+                .is_err()
+            {
+                break 'episodes; // the writer stopped: its error follows
+            }
         }
         episode += 1;
     }
-    master.flush()?;
+    drop(tx);
+    writer.join().expect("the writer does not panic")?;
     // Let a reader drain the last frames before the device disappears.
     std::thread::sleep(std::time::Duration::from_millis(300));
     drop(keep);
@@ -839,7 +857,7 @@ fn run_emulate(args: EmulateArgs) -> Result<()> {
 fn listen_frame_stream(
     address: &str,
     args: &EmulateArgs,
-) -> Result<(Box<dyn std::io::Write>, Box<dyn std::any::Any>)> {
+) -> Result<(Box<dyn std::io::Write + Send>, Box<dyn std::any::Any>)> {
     use std::io::Write;
     let say = || -> Result<()> {
         println!(

@@ -1,12 +1,10 @@
 //! `tactx emulate` end to end: the emulated device's stream, read over its pseudo-terminal by
 //! the real driver, decodes to what the simulator produced for the same episodes.
 
-#[allow(dead_code)]
 mod common;
 
-use std::io::{BufRead, BufReader};
 use std::path::Path;
-use std::process::{Command, Stdio};
+use std::process::Command;
 
 use hardware::driver::{EFleshDriver, EFleshMode, open_serial};
 use sensor_models::{Observation, SensorKind, TactileSource};
@@ -17,10 +15,6 @@ const PRESET: &str = "seed = 5\n[grasp]\nepisodes_per_indentor = 1\n";
 /// equal to the preset's rate keeps the preset's frame counts.
 const PRESET_FAST: &str =
     "seed = 5\n[protocol]\nframe_rate = 1000.0\n[grasp]\nepisodes_per_indentor = 1\n";
-
-fn exe() -> &'static str {
-    env!("CARGO_BIN_EXE_tactx")
-}
 
 fn assets() -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("assets")
@@ -38,10 +32,16 @@ fn the_driver_decodes_the_emulated_eflesh_as_simulated() {
     let preset = tmp.path().join("emu.toml");
     std::fs::write(&preset, PRESET_FAST).unwrap();
     for mode in ["binary", "text"] {
-        let mut child = Command::new(exe())
-            .args(["emulate", "--sensor", "eflesh", "--mode", mode])
-            .args(["--indentor", "small_ball", "--indentor", "square"])
-            .args([
+        let (mut child, line) = common::emulate(
+            &[
+                "--sensor",
+                "eflesh",
+                "--mode",
+                mode,
+                "--indentor",
+                "small_ball",
+                "--indentor",
+                "square",
                 "--episodes",
                 "2",
                 "--rate",
@@ -50,16 +50,9 @@ fn the_driver_decodes_the_emulated_eflesh_as_simulated() {
                 "0.5",
                 "--idle",
                 "0",
-            ])
-            .args(["--config", preset.to_str().unwrap()])
-            .args(["--assets", assets().to_str().unwrap()])
-            .stdout(Stdio::piped())
-            .spawn()
-            .unwrap();
-        let mut line = String::new();
-        BufReader::new(child.stdout.take().unwrap())
-            .read_line(&mut line)
-            .unwrap();
+            ],
+            &preset,
+        );
         let path = line.trim().rsplit(' ').next().unwrap().to_string();
         assert!(
             line.contains("emulating eflesh") && path.starts_with("/dev/"),
@@ -134,9 +127,12 @@ fn the_daimon_driver_decodes_the_emulated_frame_stream_as_simulated() {
     let preset = tmp.path().join("emu.toml");
     std::fs::write(&preset, PRESET_FAST).unwrap();
     let sock = tmp.path().join("daimon.sock");
-    let mut child = Command::new(exe())
-        .args(["emulate", "--sensor", "daimon", "--indentor", "large_ball"])
-        .args([
+    let (mut child, line) = common::emulate(
+        &[
+            "--sensor",
+            "daimon",
+            "--indentor",
+            "large_ball",
             "--episodes",
             "1",
             "--rate",
@@ -145,17 +141,11 @@ fn the_daimon_driver_decodes_the_emulated_frame_stream_as_simulated() {
             "0",
             "--idle",
             "0",
-        ])
-        .args(["--listen", sock.to_str().unwrap()])
-        .args(["--config", preset.to_str().unwrap()])
-        .args(["--assets", assets().to_str().unwrap()])
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut line = String::new();
-    BufReader::new(child.stdout.take().unwrap())
-        .read_line(&mut line)
-        .unwrap();
+            "--listen",
+            sock.to_str().unwrap(),
+        ],
+        &preset,
+    );
     assert!(
         line.contains("emulating daimon (frame stream")
             && line.trim().ends_with(sock.to_str().unwrap()),

@@ -3,13 +3,11 @@
 //! pseudo-terminal) are recorded into a dataset that opens, holds one trajectory per grasp
 //! with contact where the grasp is, refuses other settings, and that `tactx train` accepts.
 
-#[allow(dead_code)]
 mod common;
 use common::{err_line, ok};
 
-use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Command};
 
 use sensor_models::{Observation, SensorKind};
 use tactx::dataset::manifest::{Dataset, Split};
@@ -46,19 +44,25 @@ fn assets() -> PathBuf {
 
 /// Starts `tactx emulate` and returns it with the device path it printed.
 fn emulate(preset: &Path, sensor: &str, finger: &str, rate: &str) -> (Child, String) {
-    let mut child = Command::new(exe())
-        .args(["emulate", "--sensor", sensor, "--finger", finger])
-        .args(["--indentor", "small_ball", "--episodes", "3"])
-        .args(["--rate", rate, "--idle", "1.5", "--delay", "1.0"])
-        .args(["--config", preset.to_str().unwrap()])
-        .args(["--assets", assets().to_str().unwrap()])
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut line = String::new();
-    BufReader::new(child.stdout.take().unwrap())
-        .read_line(&mut line)
-        .unwrap();
+    let (child, line) = common::emulate(
+        &[
+            "--sensor",
+            sensor,
+            "--finger",
+            finger,
+            "--indentor",
+            "small_ball",
+            "--episodes",
+            "3",
+            "--rate",
+            rate,
+            "--idle",
+            "1.5",
+            "--delay",
+            "1.0",
+        ],
+        preset,
+    );
     let path = line.trim().rsplit(' ').next().unwrap().to_string();
     assert!(path.starts_with("/dev/"), "{line}");
     (child, path)

@@ -51,6 +51,34 @@ fn read_some<R: Read>(
     }
 }
 
+/// Reads once and hands what came to `push`: `Ok(false)` once the stream has ended, an error
+/// when the device is gone, either kept in `lost` for the health state.
+fn pump<R: Read>(
+    reader: &mut R,
+    buf: &mut [u8],
+    name: &str,
+    lost: &mut Option<String>,
+    push: impl FnOnce(&[u8]),
+) -> Result<bool, SourceError> {
+    if lost.is_some() {
+        return Ok(false);
+    }
+    match read_some(reader, buf, name) {
+        Ok(Some(n)) => {
+            push(&buf[..n]);
+            Ok(true)
+        }
+        Ok(None) => {
+            *lost = Some("end of stream".into());
+            Ok(false)
+        }
+        Err(e) => {
+            *lost = Some(e.to_string());
+            Err(e)
+        }
+    }
+}
+
 fn health(stats: ParseStats, zeroing: bool, lost: &Option<String>) -> Health {
     if let Some(reason) = lost {
         return Health::Lost {
@@ -213,25 +241,20 @@ impl<R: Read + Send> TactileSource for EFleshDriver<R> {
                     }),
                 }));
             }
-            if self.lost.is_some() {
+            let (mode, binary, text, pending) = (
+                self.mode,
+                &mut self.binary,
+                &mut self.text,
+                &mut self.pending,
+            );
+            let push = |bytes: &[u8]| {
+                pending.extend(match mode {
+                    EFleshMode::Binary => binary.push(bytes),
+                    EFleshMode::Text => text.push(bytes),
+                })
+            };
+            if !pump(&mut self.reader, &mut buf, &self.name, &mut self.lost, push)? {
                 return Ok(None);
-            }
-            match read_some(&mut self.reader, &mut buf, &self.name) {
-                Ok(Some(n)) => {
-                    let frames = match self.mode {
-                        EFleshMode::Binary => self.binary.push(&buf[..n]),
-                        EFleshMode::Text => self.text.push(&buf[..n]),
-                    };
-                    self.pending.extend(frames);
-                }
-                Ok(None) => {
-                    self.lost = Some("end of stream".into());
-                    return Ok(None);
-                }
-                Err(e) => {
-                    self.lost = Some(e.to_string());
-                    return Err(e);
-                }
             }
         }
     }
@@ -456,22 +479,10 @@ impl<R: Read + Send> TactileSource for DaimonDriver<R> {
                     observation: Observation::Daimon(DaimonObservation { image }),
                 }));
             }
-            if self.lost.is_some() {
+            let (parser, pending) = (&mut self.parser, &mut self.pending);
+            let push = |bytes: &[u8]| pending.extend(parser.push(bytes));
+            if !pump(&mut self.reader, &mut buf, &self.name, &mut self.lost, push)? {
                 return Ok(None);
-            }
-            match read_some(&mut self.reader, &mut buf, &self.name) {
-                Ok(Some(n)) => {
-                    let frames = self.parser.push(&buf[..n]);
-                    self.pending.extend(frames);
-                }
-                Ok(None) => {
-                    self.lost = Some("end of stream".into());
-                    return Ok(None);
-                }
-                Err(e) => {
-                    self.lost = Some(e.to_string());
-                    return Err(e);
-                }
             }
         }
     }

@@ -80,9 +80,14 @@ impl Pacer {
         }
     }
 
-    /// Sleeps until the next frame is due.
+    /// Sleeps until the next frame is due. A frame late by less than a period is made up
+    /// (the rate holds on average); after a longer stall the schedule restarts from now, as
+    /// a device's clock would, rather than bursting the missed frames.
     pub fn wait(&mut self) {
         let now = Instant::now();
+        if now > self.next + self.period {
+            self.next = now;
+        }
         if self.next > now {
             std::thread::sleep(self.next - now);
         }
