@@ -646,6 +646,10 @@ pub fn record(
     let (mut written, mut paired, mut streaming) = (0usize, 0u64, false);
     let mut failure: Option<String> = None;
     let mut ended = [false; 2];
+    // The first stream to end, and when: the other's samples up to that stream's last one
+    // (perhaps still on their way) are paired before the session ends.
+    let mut first_end: Option<(usize, Instant)> = None;
+    let mut last = [f64::NEG_INFINITY; 2];
     let mut write = |traj: Vec<PairedFrame>,
                      written: &mut usize,
                      on_event: &mut dyn FnMut(&Event)|
@@ -678,11 +682,13 @@ pub fn record(
                     streaming = true;
                     on_event(&Event::Streaming);
                 }
+                last[side] = s.time_s;
                 pairer.push(side, s);
             }
             Ok(Msg::End(side, err)) => {
                 pairer.end(side);
                 ended[side] = true;
+                first_end.get_or_insert((side, Instant::now()));
                 if let Some(e) = err {
                     failure = Some(e);
                 }
@@ -696,7 +702,11 @@ pub fn record(
                 write(traj, &mut written, &mut on_event)?;
             }
         }
-        if let Some(side) = (0..2).find(|&s| ended[s]) {
+        if let Some((side, at)) = first_end
+            && (ended[1 - side]
+                || last[1 - side] >= last[side]
+                || at.elapsed() > Duration::from_secs(1))
+        {
             break match &failure {
                 Some(e) => e.clone(),
                 None => format!("{} {}: end of stream", ["left", "right"][side], names[side]),
@@ -862,6 +872,109 @@ mod tests {
         // The last grasp: 2 lead frames (the idle history), 4 contact, closed at the end.
         assert_eq!(out[1].len(), 6);
         assert!(out[1][5].contact);
+    }
+
+    /// A device replaying `samples`, then failing as an unplugged one does, or (`fails`
+    /// false) streaming on at its own pace as a live one does.
+    struct Scripted {
+        kind: SensorKind,
+        samples: VecDeque<Sample>,
+        fails: bool,
+        t: f64,
+    }
+
+    impl TactileSource for Scripted {
+        fn kind(&self) -> SensorKind {
+            self.kind
+        }
+        fn name(&self) -> &str {
+            "scripted"
+        }
+        fn next_sample(&mut self) -> Result<Option<Sample>, sensor_models::SourceError> {
+            match self.samples.pop_front() {
+                Some(s) => {
+                    self.t = s.time_s;
+                    Ok(Some(s))
+                }
+                None if self.fails => Err(sensor_models::SourceError::Disconnected {
+                    source_name: "/dev/ttyACM0".into(),
+                    reason: "No such device".into(),
+                }),
+                None => {
+                    std::thread::sleep(Duration::from_millis(5));
+                    self.t += 0.1;
+                    Ok(Some(sample(self.t, ef(1.0))))
+                }
+            }
+        }
+        fn zero(&mut self) {}
+        fn health(&self) -> Health {
+            Health::Ok
+        }
+    }
+
+    #[test]
+    fn a_device_lost_mid_grasp_is_named_and_every_trajectory_stays() {
+        let cfg = RecordConfig {
+            rate_hz: 10.0,
+            gap_s: 0.5,
+            lead_s: 0.2,
+            val_fraction: 0.0,
+            ..Default::default()
+        };
+        // FlexiTac: 10 idle, 8 contact, 10 idle (one grasp, closed), 5 contact, then the
+        // device is unplugged mid-grasp; eFlesh streams on.
+        let contact: Vec<bool> = [(10, false), (8, true), (10, false), (5, true)]
+            .iter()
+            .flat_map(|&(n, c)| std::iter::repeat_n(c, n))
+            .collect();
+        let at = |k: usize| k as f64 * 0.1;
+        let left = Scripted {
+            kind: SensorKind::EFlesh,
+            samples: (0..60).map(|k| sample(at(k), ef(1.0))).collect(),
+            fails: false,
+            t: 0.0,
+        };
+        let right = Scripted {
+            kind: SensorKind::FlexiTac,
+            samples: (contact.iter().enumerate())
+                .map(|(k, &c)| sample(at(k), ft(if c { 0.5 } else { 0.0 })))
+                .collect(),
+            fails: true,
+            t: 0.0,
+        };
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("rec");
+        let mut appender = Appender::open(&dir, &cfg, vec![[0.0, 0.0]; 5]).unwrap();
+        let mut wrote = Vec::new();
+        let err = record(
+            [Box::new(left), Box::new(right)],
+            &mut appender,
+            &cfg,
+            ("small_ball", 0),
+            &AtomicBool::new(false),
+            &StopWhen::default(),
+            |e| {
+                if let Event::Wrote { frames, .. } = e {
+                    wrote.push(*frames)
+                }
+            },
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            err.contains("/dev/ttyACM0: the device stopped answering: No such device")
+                && err.contains("the 2 trajectories already written"),
+            "{err}"
+        );
+        // The closed grasp with its lead and tail, and the open one up to the last frame.
+        assert_eq!(wrote, [12, 7]);
+        let ds = Dataset::open(&dir).unwrap();
+        assert_eq!(ds.manifest.trajectories.len(), 2);
+        for (k, t) in ds.manifest.trajectories.iter().enumerate() {
+            assert_eq!(t.time.len(), wrote[k]);
+            assert_eq!(ds.shard(k).unwrap().contact().len(), wrote[k]);
+        }
     }
 
     #[test]
