@@ -154,13 +154,7 @@ fn the_daimon_driver_decodes_the_emulated_frame_stream_as_simulated() {
     let zero = 4;
     let stream = hardware::driver::open_frame_stream(sock.to_str().unwrap()).unwrap();
     let mut driver = hardware::driver::DaimonDriver::new("daimon", stream, zero);
-    let mut got = Vec::new();
-    while let Some(s) = driver.next_sample().unwrap() {
-        let Observation::Daimon(o) = s.observation else {
-            panic!()
-        };
-        got.push(o.image);
-    }
+    let got = daimon_images(&mut driver);
     assert!(child.wait().unwrap().success());
     assert_eq!(driver.stats().resyncs, 0);
 
@@ -327,13 +321,7 @@ fn the_readme_vendor_lines_feed_the_daimon_driver() {
         }
     };
     let mut driver = hardware::driver::DaimonDriver::new("vendor", stream, 1);
-    let mut got = Vec::new();
-    while let Some(s) = driver.next_sample().unwrap() {
-        let Observation::Daimon(o) = s.observation else {
-            panic!()
-        };
-        got.push(o.image);
-    }
+    let got = daimon_images(&mut driver);
     assert!(child.wait().unwrap().success());
     assert_eq!(got.len(), 5, "six fields, the first taken as the baseline");
     for (k, img) in got.iter().enumerate() {
@@ -348,4 +336,16 @@ fn the_readme_vendor_lines_feed_the_daimon_driver() {
         }
     }
     assert_eq!(driver.stats().resyncs, 0);
+}
+
+/// Every image the driver delivers until its stream ends.
+fn daimon_images(driver: &mut impl TactileSource) -> Vec<Vec<f32>> {
+    let mut got = Vec::new();
+    while let Some(s) = driver.next_sample().unwrap() {
+        let Observation::Daimon(o) = s.observation else {
+            panic!("a Daimon driver gives Daimon observations")
+        };
+        got.push(o.image);
+    }
+    got
 }
