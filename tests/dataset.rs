@@ -179,11 +179,11 @@ fn python_reads_it_with_safetensors_and_json_alone() {
     let probe = Command::new("python3")
         .args(["-c", "import safetensors.numpy, numpy"])
         .output();
-    if !matches!(probe, Ok(ref o) if o.status.success()) {
-        // .ci/run installs them; a developer machine without them skips this one check.
-        eprintln!("python3 with safetensors and numpy not found: skipped");
-        return;
-    }
+    assert!(
+        matches!(probe, Ok(ref o) if o.status.success()),
+        "this test needs python3 with safetensors and numpy: \
+         python3 -m pip install \"safetensors==0.8.0\" \"numpy>=1.26,<3\" (.ci/run does)"
+    );
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("ds");
     ok(&generate(tmp.path(), &out, 2));
