@@ -978,6 +978,7 @@ fn run_record(args: RecordArgs) -> Result<()> {
         },
         |e| match e {
             Event::Streaming => println!("streaming; grasp {} (Ctrl-C to stop)", args.object),
+            Event::Contact => println!("contact: trajectory open"),
             Event::Wrote {
                 id,
                 frames,

@@ -558,6 +558,8 @@ pub struct StopWhen {
 pub enum Event {
     /// Both sources are zeroed and streaming.
     Streaming,
+    /// Contact: a grasp has opened a trajectory.
+    Contact,
     /// A trajectory was written.
     Wrote {
         /// Its id in the dataset.
@@ -698,8 +700,11 @@ pub fn record(
         }
         for f in pairer.pop() {
             paired += 1;
+            let open = seg.in_contact();
             if let Some(traj) = seg.push(f) {
                 write(traj, &mut written, &mut on_event)?;
+            } else if !open && seg.in_contact() {
+                on_event(&Event::Contact);
             }
         }
         if let Some((side, at)) = first_end

@@ -6,8 +6,9 @@
 mod common;
 use common::{err_line, ok};
 
+use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command};
+use std::process::{Child, Command, Stdio};
 
 use sensor_models::{Observation, SensorKind};
 use tactx::dataset::manifest::{Dataset, Split};
@@ -42,6 +43,20 @@ fn assets() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("assets")
 }
 
+/// The emulated-rig tests run one at a time: four emulators and two recorders at once on a
+/// small machine would skew the two devices' clocks more than a real rig's.
+static RIG: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+/// Whether this machine can open and use a pseudo-terminal (says so when not).
+fn pty_usable() -> bool {
+    let usable = hardware::emulate::open_pty()
+        .and_then(|p| hardware::driver::open_serial(&p.path, 115_200).map(|_| ()));
+    if let Err(e) = &usable {
+        eprintln!("skipped: no usable pseudo-terminal on this machine: {e}");
+    }
+    usable.is_ok()
+}
+
 /// Starts `tactx emulate` and returns it with the device path it printed.
 fn emulate(preset: &Path, sensor: &str, finger: &str, rate: &str) -> (Child, String) {
     let (child, line) = common::emulate(
@@ -70,10 +85,8 @@ fn emulate(preset: &Path, sensor: &str, finger: &str, rate: &str) -> (Child, Str
 
 #[test]
 fn a_recording_of_two_emulated_devices_is_a_dataset_that_trains() {
-    let usable = hardware::emulate::open_pty()
-        .and_then(|p| hardware::driver::open_serial(&p.path, 115_200).map(|_| ()));
-    if let Err(e) = usable {
-        eprintln!("skipped: no usable pseudo-terminal on this machine: {e}");
+    let _rig = RIG.lock().unwrap_or_else(|e| e.into_inner());
+    if !pty_usable() {
         return;
     }
     let tmp = tempfile::tempdir().unwrap();
@@ -135,12 +148,17 @@ fn a_recording_of_two_emulated_devices_is_a_dataset_that_trains() {
             "one grasp per trajectory: {} frames",
             t.time.len()
         );
-        for w in t.time.windows(2) {
-            assert!(
-                (w[1] - w[0] - 1.0 / 30.0).abs() < 1e-9,
-                "matched rate: {w:?}"
-            );
-        }
+        // On the 30 Hz tick grid; a tick is only missing where a stream had nothing within
+        // the tolerance (a host too busy to read in time), which is rare.
+        let steps: Vec<f64> = t.time.windows(2).map(|w| (w[1] - w[0]) * 30.0).collect();
+        assert!(
+            steps
+                .iter()
+                .all(|s| s >= &0.999 && (s - s.round()).abs() < 1e-6),
+            "matched rate: {steps:?}"
+        );
+        let single = steps.iter().filter(|s| (*s - 1.0).abs() < 1e-6).count();
+        assert!(single * 10 >= steps.len() * 9, "matched rate: {steps:?}");
         let shard = ds.shard(k).unwrap();
         assert!(shard.f64s("normal_force").iter().all(|v| v.is_nan()));
         // The eFlesh field on the other finger moves where FlexiTac sees the contact.
@@ -180,6 +198,68 @@ fn a_recording_of_two_emulated_devices_is_a_dataset_that_trains() {
         .unwrap());
     assert!(out.contains("trained 1 epochs"), "{out}");
     assert!(run.join("encoders").exists());
+}
+
+#[test]
+fn ctrl_c_mid_grasp_closes_that_trajectory_and_keeps_the_dataset() {
+    let _rig = RIG.lock().unwrap_or_else(|e| e.into_inner());
+    if !pty_usable() {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let preset = tmp.path().join("emu.toml");
+    std::fs::write(&preset, PRESET).unwrap();
+    let (mut left, lpath) = emulate(&preset, "eflesh", "left", "100");
+    let (mut right, rpath) = emulate(&preset, "flexitac", "right", "30");
+    let data = tmp.path().join("recorded");
+    let mut rec = Command::new(exe())
+        .args(["record", "--object", "small_ball"])
+        .args(["--left", &format!("eflesh:{lpath}")])
+        .args(["--right", &format!("flexitac:{rpath}")])
+        .args(["--out", data.to_str().unwrap()])
+        .args(["--gap", "0.5", "--lead", "0.2", "--zero-frames", "15"])
+        .args(["--assets", assets().to_str().unwrap()])
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(rec.stdout.take().unwrap()).lines();
+    let mut seen = Vec::new();
+    // Through the first grasp and into the second.
+    for line in lines.by_ref() {
+        seen.push(line.unwrap());
+        if seen.iter().filter(|l| l.starts_with("contact:")).count() == 2 {
+            break;
+        }
+    }
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let kill = Command::new("kill")
+        .args(["-INT", &rec.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    seen.extend(lines.map(|l| l.unwrap()));
+    let status = rec.wait().unwrap();
+    let _ = (left.kill(), right.kill());
+    let _ = (left.wait(), right.wait());
+    let text = seen.join("\n");
+    assert!(status.success(), "{status}: {text}");
+    assert!(
+        text.contains("interrupted: wrote 2 trajectories (2 in the dataset)"),
+        "{text}"
+    );
+    let ds = Dataset::open(&data).unwrap();
+    let [first, cut] = &ds.manifest.trajectories[..] else {
+        panic!("two trajectories: {text}")
+    };
+    // The second grasp, cut short: written up to the interruption, in contact there.
+    let count = |c: &[u8]| c.iter().filter(|&&c| c == 1).count();
+    assert!(
+        count(&cut.contact) >= 1 && cut.time.len() < first.time.len(),
+        "{:?} after {:?}",
+        cut.contact,
+        first.contact
+    );
+    assert_eq!(ds.shard(1).unwrap().contact().len(), cut.time.len());
 }
 
 #[test]

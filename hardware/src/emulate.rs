@@ -80,14 +80,11 @@ impl Pacer {
         }
     }
 
-    /// Sleeps until the next frame is due. A frame late by less than a period is made up
-    /// (the rate holds on average); after a longer stall the schedule restarts from now, as
-    /// a device's clock would, rather than bursting the missed frames.
+    /// Sleeps until the next frame is due. The schedule is anchored to the wall clock, as a
+    /// device's own clock is: late frames are caught up, so independent emulators started
+    /// together stay in step however the host schedules them.
     pub fn wait(&mut self) {
         let now = Instant::now();
-        if now > self.next + self.period {
-            self.next = now;
-        }
         if self.next > now {
             std::thread::sleep(self.next - now);
         }
