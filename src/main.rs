@@ -760,27 +760,42 @@ fn run_emulate(args: EmulateArgs) -> Result<()> {
     };
     // The device end: a pseudo-terminal for the serial sensors, a listening socket for the
     // Daimon frame stream (which waits for its reader to connect).
-    let (mut master, path, keep): (Box<dyn Write + Send>, String, Box<dyn std::any::Any>) =
-        if wire == Wire::Daimon {
-            let path = args.listen.clone().unwrap_or_else(|| {
-                std::env::temp_dir()
-                    .join(format!("tactx-daimon-{}.sock", std::process::id()))
-                    .display()
-                    .to_string()
-            });
-            let (stream, listener) = listen_frame_stream(&path, &args)?;
-            (stream, path, listener)
-        } else {
-            let pty = hardware::emulate::open_pty().map_err(|e| anyhow::anyhow!(e))?;
-            println!(
-                "emulating {} ({wire:?}, {} Hz) on {}",
-                args.sensor.name(),
-                args.rate,
-                pty.path
-            );
-            std::io::stdout().flush()?;
-            (Box::new(pty.master), pty.path, Box::new(pty.slave))
-        };
+    // `keep` holds the device's other end (the pty's slave, the listener) open, and tells how
+    // many bytes still wait there for the reader.
+    type Queued = Box<dyn Fn() -> u32>;
+    let (mut master, path, keep): (Box<dyn Write + Send>, String, Queued) = if wire == Wire::Daimon
+    {
+        let path = args.listen.clone().unwrap_or_else(|| {
+            std::env::temp_dir()
+                .join(format!("tactx-daimon-{}.sock", std::process::id()))
+                .display()
+                .to_string()
+        });
+        let (stream, listener) = listen_frame_stream(&path, &args)?;
+        (
+            stream,
+            path,
+            Box::new(move || {
+                let _open = &listener;
+                0
+            }),
+        )
+    } else {
+        let pty = hardware::emulate::open_pty().map_err(|e| anyhow::anyhow!(e))?;
+        println!(
+            "emulating {} ({wire:?}, {} Hz) on {}",
+            args.sensor.name(),
+            args.rate,
+            pty.path
+        );
+        std::io::stdout().flush()?;
+        let slave = pty.slave;
+        (
+            Box::new(pty.master),
+            pty.path,
+            Box::new(move || hardware::emulate::unread(&slave)),
+        )
+    };
     std::thread::sleep(std::time::Duration::from_secs_f64(args.delay.max(0.0)));
     let finger = match args.finger.as_str() {
         "left" => 0,
@@ -797,7 +812,7 @@ fn run_emulate(args: EmulateArgs) -> Result<()> {
     let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<u8>>(((2.0 * args.rate) as usize).max(16));
     let rate = args.rate;
     let device = path.clone();
-    let writer = std::thread::spawn(move || -> Result<()> {
+    let writer = std::thread::spawn(move || -> Result<Box<dyn Write + Send>> {
         let mut pacer = hardware::emulate::Pacer::new(rate);
         for bytes in rx {
             master.write_all(&bytes).map_err(|e| match e.kind() {
@@ -809,7 +824,7 @@ fn run_emulate(args: EmulateArgs) -> Result<()> {
             pacer.wait();
         }
         master.flush()?;
-        Ok(())
+        Ok(master)
     });
     let mut episode = 0u64;
     'episodes: while args.episodes.is_none_or(|n| episode < n) {
@@ -842,9 +857,15 @@ fn run_emulate(args: EmulateArgs) -> Result<()> {
         episode += 1;
     }
     drop(tx);
-    writer.join().expect("the writer does not panic")?;
-    // Let a reader drain the last frames before the device disappears.
-    std::thread::sleep(std::time::Duration::from_millis(300));
+    let master = writer.join().expect("the writer does not panic")?;
+    // The device disappears only once its reader has taken the last frames (a pty drops
+    // what is still queued when its master closes), or after 10 s without a reader.
+    let until = std::time::Instant::now() + std::time::Duration::from_secs(10);
+    while keep() > 0 && std::time::Instant::now() < until {
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(100));
+    drop(master);
     drop(keep);
     if wire == Wire::Daimon {
         let _ = std::fs::remove_file(&path);

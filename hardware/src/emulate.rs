@@ -91,3 +91,9 @@ impl Pacer {
         self.next += self.period;
     }
 }
+
+/// Bytes written to the pseudo-terminal that its reader has not taken yet (0 when that
+/// cannot be told), read through the emulator's own hold on `slave`.
+pub fn unread(slave: &serialport::TTYPort) -> u32 {
+    serialport::SerialPort::bytes_to_read(slave).unwrap_or(0)
+}
