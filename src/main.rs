@@ -815,12 +815,29 @@ fn run_emulate(args: EmulateArgs) -> Result<()> {
     let writer = std::thread::spawn(move || -> Result<Box<dyn Write + Send>> {
         let mut pacer = hardware::emulate::Pacer::new(rate);
         for bytes in rx {
-            master.write_all(&bytes).map_err(|e| match e.kind() {
-                std::io::ErrorKind::TimedOut => {
-                    anyhow::anyhow!("{device}: no one is reading (write timed out)")
+            // A reader busy for a moment fills the terminal's buffer; one that has taken
+            // nothing for 5 s is gone.
+            let (mut rest, mut progress) = (&bytes[..], std::time::Instant::now());
+            while !rest.is_empty() {
+                match master.write(rest) {
+                    Ok(n) if n > 0 => {
+                        rest = &rest[n..];
+                        progress = std::time::Instant::now();
+                    }
+                    Ok(_) => {}
+                    Err(e)
+                        if matches!(
+                            e.kind(),
+                            std::io::ErrorKind::TimedOut
+                                | std::io::ErrorKind::WouldBlock
+                                | std::io::ErrorKind::Interrupted
+                        ) => {}
+                    Err(e) => bail!("{device}: cannot write: {e}"),
                 }
-                _ => anyhow::anyhow!("{device}: cannot write: {e}"),
-            })?;
+                if !rest.is_empty() && progress.elapsed().as_secs() >= 5 {
+                    bail!("{device}: no one is reading (nothing taken for 5 s)");
+                }
+            }
             pacer.wait();
         }
         master.flush()?;
