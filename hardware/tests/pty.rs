@@ -60,6 +60,17 @@ fn collect(src: &mut dyn TactileSource) -> (Vec<Observation>, Option<String>) {
     }
 }
 
+/// Closes the device once the reader has taken everything written (a pty drops what is still
+/// queued when its master closes), or after 10 s.
+fn close_once_read(master: serialport::TTYPort, slave: serialport::TTYPort) {
+    let until = std::time::Instant::now() + std::time::Duration::from_secs(10);
+    while emulate::unread(&slave) > 0 && std::time::Instant::now() < until {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(50));
+    drop(master);
+}
+
 fn eflesh_round_trip(mode: EFleshMode) {
     let rest = rest_field();
     let obs = observations(40);
@@ -68,7 +79,7 @@ fn eflesh_round_trip(mode: EFleshMode) {
     };
     let mut driver = EFleshDriver::new(&pty.path, port, mode, 5);
     assert_eq!(driver.health(), Health::Zeroing);
-    let mut master = pty.master;
+    let (mut master, slave) = (pty.master, pty.slave);
     let writer = std::thread::spawn(move || {
         let zero = EFleshObservation {
             field_ut: [0.0; 15],
@@ -84,9 +95,8 @@ fn eflesh_round_trip(mode: EFleshMode) {
             pacer.wait();
         }
         master.flush().unwrap();
-        std::thread::sleep(std::time::Duration::from_millis(200));
         // The device disappears.
-        drop(master);
+        close_once_read(master, slave);
         obs
     });
     let (got, end) = collect(&mut driver);
@@ -112,7 +122,6 @@ fn eflesh_round_trip(mode: EFleshMode) {
             "{e}"
         );
     }
-    drop(pty.slave);
 }
 
 #[test]
@@ -143,7 +152,7 @@ fn flexitac_over_a_pty_with_the_host_processing() {
         return;
     };
     let mut driver = FlexiTacDriver::new(&pty.path, port, layout, (0, 0)).unwrap();
-    let mut master = pty.master;
+    let (mut master, slave) = (pty.master, pty.slave);
     let sent = frames.clone();
     let rest_obs = FlexiTacObservation {
         raw: rest.clone(),
@@ -160,8 +169,7 @@ fn flexitac_over_a_pty_with_the_host_processing() {
             pacer.wait();
         }
         master.flush().unwrap();
-        std::thread::sleep(std::time::Duration::from_millis(200));
-        drop(master);
+        close_once_read(master, slave);
     });
     let (got, _) = collect(&mut driver);
     writer.join().unwrap();
@@ -177,5 +185,4 @@ fn flexitac_over_a_pty_with_the_host_processing() {
         }
     }
     assert!(FlexiTacDriver::new("x", std::io::empty(), Layout::R12X16, (1, 0)).is_err());
-    drop(pty.slave);
 }
