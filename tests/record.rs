@@ -57,6 +57,23 @@ fn pty_usable() -> bool {
     usable.is_ok()
 }
 
+/// The rig's turn, a folder and the emulators' preset in it; `None` (skipped, saying why)
+/// without a usable pseudo-terminal.
+fn rig() -> Option<(
+    std::sync::MutexGuard<'static, ()>,
+    tempfile::TempDir,
+    PathBuf,
+)> {
+    let turn = RIG.lock().unwrap_or_else(|e| e.into_inner());
+    if !pty_usable() {
+        return None;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let preset = tmp.path().join("emu.toml");
+    std::fs::write(&preset, PRESET).unwrap();
+    Some((turn, tmp, preset))
+}
+
 /// Starts `tactx emulate` and returns it with the device path it printed.
 fn emulate(preset: &Path, sensor: &str, finger: &str, rate: &str) -> (Child, String) {
     let (child, line) = common::emulate(
@@ -85,13 +102,9 @@ fn emulate(preset: &Path, sensor: &str, finger: &str, rate: &str) -> (Child, Str
 
 #[test]
 fn a_recording_of_two_emulated_devices_is_a_dataset_that_trains() {
-    let _rig = RIG.lock().unwrap_or_else(|e| e.into_inner());
-    if !pty_usable() {
+    let Some((_rig, tmp, preset)) = rig() else {
         return;
-    }
-    let tmp = tempfile::tempdir().unwrap();
-    let preset = tmp.path().join("emu.toml");
-    std::fs::write(&preset, PRESET).unwrap();
+    };
     // A split seed that puts the first trajectory in training and the second in validation,
     // so that both splits have contact frames to train and validate on.
     let seed = (0..1000u64)
@@ -202,13 +215,9 @@ fn a_recording_of_two_emulated_devices_is_a_dataset_that_trains() {
 
 #[test]
 fn ctrl_c_mid_grasp_closes_that_trajectory_and_keeps_the_dataset() {
-    let _rig = RIG.lock().unwrap_or_else(|e| e.into_inner());
-    if !pty_usable() {
+    let Some((_rig, tmp, preset)) = rig() else {
         return;
-    }
-    let tmp = tempfile::tempdir().unwrap();
-    let preset = tmp.path().join("emu.toml");
-    std::fs::write(&preset, PRESET).unwrap();
+    };
     let (mut left, lpath) = emulate(&preset, "eflesh", "left", "100");
     let (mut right, rpath) = emulate(&preset, "flexitac", "right", "30");
     let data = tmp.path().join("recorded");
