@@ -906,7 +906,7 @@ fn listen_frame_stream(
         std::io::stdout().flush()?;
         Ok(())
     };
-    if address.starts_with('/') || address.starts_with('.') {
+    if hardware::daimon::is_socket_path(address) {
         let _ = std::fs::remove_file(address);
         let listener = std::os::unix::net::UnixListener::bind(address)
             .with_context(|| format!("--listen {address}: cannot bind"))?;

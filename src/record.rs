@@ -34,7 +34,7 @@ use crate::dataset::DatasetError;
 use crate::dataset::generate::{CHANNELS, ROTATION, split_of};
 use crate::dataset::manifest::{Dataset, FORMAT, Manifest, TrajectoryEntry};
 use crate::dataset::pairing::{Mounting, contact_gate};
-use crate::dataset::shard::{ShardData, serialize, write_atomic};
+use crate::dataset::shard::{ShardData, write_shard};
 
 /// The settings of a recorded dataset: stored as its manifest's `config`, and the same for
 /// every session that appends to it.
@@ -133,16 +133,9 @@ impl std::str::FromStr for DeviceSpec {
                 "{s}: expected SENSOR:DEVICE, e.g. eflesh:/dev/ttyUSB0 or daimon:127.0.0.1:5555"
             )
         })?;
-        let kind = match kind {
-            "daimon" => SensorKind::Daimon,
-            "eflesh" => SensorKind::EFlesh,
-            "flexitac" => SensorKind::FlexiTac,
-            k => {
-                return Err(format!(
-                    "{s}: unknown sensor {k}; expected daimon, eflesh or flexitac"
-                ));
-            }
-        };
+        let kind = SensorKind::parse(kind).ok_or_else(|| {
+            format!("{s}: unknown sensor {kind}; expected daimon, eflesh or flexitac")
+        })?;
         if address.is_empty() {
             return Err(format!("{s}: no device after the sensor"));
         }
@@ -271,21 +264,20 @@ impl Pairer {
         self.ended[side] = true;
     }
 
-    /// The nearest sample of `side` to `t`, once it is known (a later sample arrived, or the
-    /// stream ended); older samples are dropped.
-    fn nearest(&mut self, side: usize, t: f64) -> Option<Option<usize>> {
+    /// Drops the samples of `side` before its nearest one to `t` (they can be nearest to no
+    /// later tick), so the queue's front is that nearest sample; `false` while it is not known
+    /// yet (no sample at or after `t` has arrived and the stream goes on).
+    fn settle(&mut self, side: usize, t: f64) -> bool {
         let q = &mut self.queues[side];
-        let later = q.iter().position(|s| s.time_s >= t);
-        if later.is_none() && !self.ended[side] {
-            return None;
+        if !self.ended[side] && q.iter().all(|s| s.time_s < t) {
+            return false;
         }
         let best = (0..q.len())
             .min_by(|&a, &b| (q[a].time_s - t).abs().total_cmp(&(q[b].time_s - t).abs()));
-        // Samples before the best can be nearest to no later tick.
         if let Some(b) = best {
             q.drain(..b);
         }
-        Some(best.map(|_| 0))
+        true
     }
 
     /// Every paired frame that can be formed now, in tick order.
@@ -300,13 +292,12 @@ impl Pairer {
         let start = self.start.expect("set above");
         loop {
             let t = start + self.tick as f64 * self.period;
-            let (Some(a), Some(b)) = (self.nearest(0, t), self.nearest(1, t)) else {
+            if !(self.settle(0, t) && self.settle(1, t)) {
                 break;
-            };
-            let (Some(a), Some(b)) = (a, b) else {
+            }
+            let (Some(sa), Some(sb)) = (self.queues[0].front(), self.queues[1].front()) else {
                 break; // a stream ended with nothing left
             };
-            let (sa, sb) = (&self.queues[0][a], &self.queues[1][b]);
             // A stream that ended before this tick has nothing more to pair.
             let over = |ended: bool, s: &Sample| ended && s.time_s < t - self.tolerance;
             if over(self.ended[0], sa) || over(self.ended[1], sb) {
@@ -482,7 +473,7 @@ impl Appender {
         mounting: Mounting,
         object: &str,
         object_id: usize,
-        frames: &[PairedFrame],
+        frames: Vec<PairedFrame>,
         cfg: &RecordConfig,
     ) -> Result<&TrajectoryEntry> {
         if frames.is_empty() {
@@ -500,30 +491,26 @@ impl Appender {
         let n = frames.len();
         let t0 = frames[0].time;
         let nan = f64::NAN;
+        let time = frames.iter().map(|f| f.time - t0).collect();
+        let contact = frames.iter().map(|f| f.contact).collect();
+        let (left, right) = frames.into_iter().map(|f| f.obs.into()).unzip();
         let data = ShardData {
             sensors: [mounting.left, mounting.right],
-            time: frames.iter().map(|f| f.time - t0).collect(),
+            time,
             opening: vec![nan; n],
             grasp_force: vec![nan; n],
             normal_force: vec![[nan; 2]; n],
             indentor_pose: vec![[nan; 7]; n],
             pad_poses: vec![[[nan; 7]; 2]; n],
-            contact: frames.iter().map(|f| f.contact).collect(),
-            obs: [
-                frames.iter().map(|f| f.obs[0].clone()).collect(),
-                frames.iter().map(|f| f.obs[1].clone()).collect(),
-            ],
+            contact,
+            obs: [left, right],
             config_sha256: self.manifest.config_sha256.clone(),
         };
-        let bytes = serialize(&data)?;
-        write_atomic(&path, &bytes).map_err(|e| DatasetError::Output {
-            path: path.clone(),
-            what: format!("cannot write: {e}"),
-        })?;
+        let bytes = write_shard(&path, &data)?;
         self.manifest.trajectories.push(TrajectoryEntry {
             id,
             shard: rel,
-            bytes: bytes.len() as u64,
+            bytes,
             mounting: mounting.label(),
             pair: mounting.pair(),
             left: mounting.left,
@@ -534,12 +521,7 @@ impl Appender {
             time: data.time,
             contact: data.contact.iter().map(|&c| u8::from(c)).collect(),
         });
-        let text = serde_json::to_string(&self.manifest)?;
-        let mpath = self.dir.join("manifest.json");
-        write_atomic(&mpath, text.as_bytes()).map_err(|e| DatasetError::Output {
-            path: mpath,
-            what: format!("cannot write: {e}"),
-        })?;
+        self.manifest.write(&self.dir)?;
         Ok(self.manifest.trajectories.last().expect("just pushed"))
     }
 }
@@ -656,12 +638,12 @@ pub fn record(
                      written: &mut usize,
                      on_event: &mut dyn FnMut(&Event)|
      -> Result<()> {
-        let e = appender.append(mounting, object.0, object.1, &traj, cfg)?;
+        let e = appender.append(mounting, object.0, object.1, traj, cfg)?;
         *written += 1;
         on_event(&Event::Wrote {
             id: e.id,
-            frames: traj.len(),
-            contact: traj.iter().filter(|f| f.contact).count(),
+            frames: e.time.len(),
+            contact: e.contact.iter().filter(|&&c| c == 1).count(),
         });
         Ok(())
     };

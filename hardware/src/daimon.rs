@@ -31,6 +31,12 @@ pub const MAX_PAYLOAD: usize = 64 << 20;
 /// Largest side of a field (pixels).
 pub const MAX_SIDE: usize = 4096;
 
+/// Whether a frame stream address is a Unix socket path (it starts with `/` or `.`) rather
+/// than a TCP `host:port`.
+pub fn is_socket_path(address: &str) -> bool {
+    address.starts_with('/') || address.starts_with('.')
+}
+
 /// One decoded frame: a rows x cols x 3 field in millimetres.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Field {

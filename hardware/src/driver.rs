@@ -399,7 +399,7 @@ impl<R: Read + Send> TactileSource for FlexiTacDriver<R> {
 /// (loopback, in practice). Reads time out after 100 ms, so a silent sender is retried.
 pub fn open_frame_stream(address: &str) -> Result<Box<dyn Read + Send>, String> {
     let timeout = Some(Duration::from_millis(100));
-    if address.starts_with('/') || address.starts_with('.') {
+    if daimon::is_socket_path(address) {
         let s = std::os::unix::net::UnixStream::connect(address)
             .map_err(|e| format!("{address}: cannot connect to the frame stream: {e}"))?;
         s.set_read_timeout(timeout)
@@ -429,6 +429,7 @@ pub struct DaimonDriver<R: Read + Send> {
     zeroing: MeanBaseline,
     start: Instant,
     lost: Option<String>,
+    buf: Vec<u8>,
 }
 
 impl<R: Read + Send> DaimonDriver<R> {
@@ -442,6 +443,7 @@ impl<R: Read + Send> DaimonDriver<R> {
             zeroing: MeanBaseline::new(zero_frames),
             start: Instant::now(),
             lost: None,
+            buf: vec![0u8; 1 << 16],
         }
     }
 
@@ -468,7 +470,6 @@ impl<R: Read + Send> TactileSource for DaimonDriver<R> {
     }
 
     fn next_sample(&mut self) -> Result<Option<Sample>, SourceError> {
-        let mut buf = vec![0u8; 1 << 16];
         loop {
             while let Some(f) = self.pending.pop_front() {
                 let Some(image) = self.zeroing.apply(daimon::resample(&f, DAIMON_SIZE)) else {
@@ -481,7 +482,13 @@ impl<R: Read + Send> TactileSource for DaimonDriver<R> {
             }
             let (parser, pending) = (&mut self.parser, &mut self.pending);
             let push = |bytes: &[u8]| pending.extend(parser.push(bytes));
-            if !pump(&mut self.reader, &mut buf, &self.name, &mut self.lost, push)? {
+            if !pump(
+                &mut self.reader,
+                &mut self.buf,
+                &self.name,
+                &mut self.lost,
+                push,
+            )? {
                 return Ok(None);
             }
         }

@@ -20,7 +20,7 @@ use sim::{Simulator, splitmix64};
 use super::DatasetError;
 use super::manifest::{FORMAT, Manifest, Split, TrajectoryEntry};
 use super::pairing::{Mounting, contact_gate};
-use super::shard::{Shard, ShardData, serialize, write_atomic};
+use super::shard::{Shard, ShardData, write_shard};
 use crate::experiment::Experiment;
 use crate::sensors::SensorSet;
 
@@ -162,9 +162,7 @@ pub fn generate(
         rotation: ROTATION.into(),
         trajectories: entries,
     };
-    let text = serde_json::to_string(&manifest)?;
-    write_atomic(&manifest_path, text.as_bytes())
-        .map_err(|e| out_err(format!("cannot write manifest.json: {e}")))?;
+    manifest.write(out)?;
     Ok(manifest)
 }
 
@@ -309,12 +307,8 @@ fn run_job(plan: &Plan<'_>, job: &Job) -> anyhow::Result<TrajectoryEntry> {
         obs,
         config_sha256: config_sha256.to_string(),
     };
-    let bytes = serialize(&data)?;
-    write_atomic(&path, &bytes).map_err(|e| DatasetError::Output {
-        path: path.clone(),
-        what: format!("cannot write: {e}"),
-    })?;
-    Ok(entry(bytes.len() as u64, data.time, contact))
+    let bytes = write_shard(&path, &data)?;
+    Ok(entry(bytes, data.time, contact))
 }
 
 /// The summary table of a manifest, laid out like the paper's "Pretraining data composition".

@@ -73,6 +73,19 @@ pub struct Manifest {
     pub trajectories: Vec<TrajectoryEntry>,
 }
 
+impl Manifest {
+    /// Writes it as `dir/manifest.json`, atomically (a dataset's last write: a folder with a
+    /// manifest holds every shard it lists).
+    pub fn write(&self, dir: &Path) -> Result<(), DatasetError> {
+        let path = dir.join("manifest.json");
+        let text = serde_json::to_string(self).expect("a manifest serializes");
+        super::shard::write_atomic(&path, text.as_bytes()).map_err(|e| DatasetError::Output {
+            path,
+            what: format!("cannot write: {e}"),
+        })
+    }
+}
+
 /// A dataset folder opened for reading: the manifest checked, shards mapped on demand.
 #[derive(Debug)]
 pub struct Dataset {

@@ -173,6 +173,17 @@ pub(crate) fn serialize_columns(
     safetensors::serialize(views, Some(meta))
 }
 
+/// Serializes `d` and writes it to `path` atomically; returns the bytes written.
+pub fn write_shard(path: &Path, d: &ShardData) -> Result<u64, DatasetError> {
+    let out = |what: String| DatasetError::Output {
+        path: path.to_path_buf(),
+        what,
+    };
+    let bytes = serialize(d).map_err(|e| out(format!("cannot serialize: {e}")))?;
+    write_atomic(path, &bytes).map_err(|e| out(format!("cannot write: {e}")))?;
+    Ok(bytes.len() as u64)
+}
+
 /// Writes `bytes` to `path` atomically (a temporary name, then a rename).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let tmp = path.with_extension("partial");
