@@ -159,14 +159,8 @@ fn draw_rect(img: &mut RgbImage, x: f64, y: f64, w: f64, h: f64, c: Rgb<u8>) {
 
 /// Writes `img` as PNG atomically (temporary name, then rename).
 pub fn save_png(img: &RgbImage, path: &Path) -> Result<()> {
-    let tmp = path.with_extension("png.partial");
-    img.save_with_format(&tmp, image::ImageFormat::Png)
-        .with_context(|| format!("{}: cannot write PNG", path.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| {
-        format!(
-            "{}: cannot move the finished PNG into place",
-            path.display()
-        )
-    })?;
-    Ok(())
+    crate::dataset::atomic::write_with(path, |tmp| {
+        img.save_with_format(tmp, image::ImageFormat::Png)
+    })
+    .with_context(|| format!("{}: cannot write PNG", path.display()))
 }

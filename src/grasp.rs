@@ -8,7 +8,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use sensor_models::Observation;
-use sim::{Phase, Simulator, splitmix64};
+use sim::{Phase, Simulator};
 
 use crate::dataset::pairing::Mounting;
 use crate::experiment::Experiment;
@@ -82,9 +82,8 @@ pub fn survey(
             let sides = [m.left, m.right];
             for (side, kind) in sides.iter().enumerate() {
                 // Noise of each finger's sensor from its own stream of (seed, episode, side).
-                let mut rng = ChaCha8Rng::seed_from_u64(splitmix64(
-                    sim::episode_seed(exp.seed, *episode) ^ (side as u64 + 1),
-                ));
+                let mut rng =
+                    ChaCha8Rng::seed_from_u64(sim::finger_noise_seed(exp.seed, *episode, side));
                 let model = sensors.get(*kind);
                 for f in &traj.frames {
                     peak[side] =

@@ -18,7 +18,7 @@
 //! (pad opening, grasp force, normal forces, poses) is NaN.
 
 use std::collections::VecDeque;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
 use std::sync::{Arc, Mutex};
@@ -26,15 +26,13 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
 
 use sensor_models::{Health, Observation, Sample, SensorKind, TactileSource};
 
-use crate::dataset::DatasetError;
-use crate::dataset::generate::{CHANNELS, ROTATION, split_of};
-use crate::dataset::manifest::{Dataset, FORMAT, Manifest, TrajectoryEntry};
+use crate::dataset::manifest::{Manifest, TrajectoryEntry};
 use crate::dataset::pairing::{Mounting, contact_gate};
-use crate::dataset::shard::{ShardData, write_shard};
+use crate::dataset::shard::ShardData;
+use crate::dataset::writer::{DatasetWriter, TrajectoryMeta, split_of};
 
 /// The settings of a recorded dataset: stored as its manifest's `config`, and the same for
 /// every session that appends to it.
@@ -396,8 +394,7 @@ pub const RECORDED: &str = "recorded (tactx record): opening, grasp_force, norma
 /// A dataset folder that recorded trajectories are appended to.
 #[derive(Debug)]
 pub struct Appender {
-    dir: PathBuf,
-    manifest: Manifest,
+    writer: DatasetWriter,
 }
 
 impl Appender {
@@ -408,63 +405,33 @@ impl Appender {
         cfg: &RecordConfig,
         eflesh_magnetometers: Vec<[f64; 2]>,
     ) -> Result<Self> {
-        let config = cfg.to_toml();
-        let config_sha256 = format!("{:x}", Sha256::digest(config.as_bytes()));
-        let out_err = |what: String| DatasetError::Output {
-            path: dir.to_path_buf(),
-            what,
-        };
-        let manifest = if dir.join("manifest.json").exists() {
-            let ds = Dataset::open(dir)?;
-            if ds.manifest.config_sha256 != config_sha256 {
-                return Err(out_err(format!(
+        let writer = DatasetWriter::open(
+            dir,
+            cfg.to_toml(),
+            eflesh_magnetometers,
+            &[RECORDED],
+            |old| {
+                format!(
                     "holds a dataset of other settings; append with the same settings ({}) or choose another --out",
-                    ds.manifest
-                        .config
+                    old.config
                         .lines()
                         .filter(|l| !l.starts_with('#') && l.contains('='))
                         .collect::<Vec<_>>()
                         .join(", ")
-                ))
-                .into());
-            }
-            if ds.manifest.eflesh_magnetometers != eflesh_magnetometers {
-                return Err(
-                    out_err("was recorded with another eFlesh magnetometer layout".into()).into(),
-                );
-            }
-            ds.manifest
-        } else {
-            Manifest {
-                format: FORMAT.into(),
-                config,
-                config_sha256,
-                eflesh_magnetometers,
-                channels: CHANNELS
-                    .iter()
-                    .map(|s| s.to_string())
-                    .chain([RECORDED.to_string()])
-                    .collect(),
-                rotation: ROTATION.into(),
-                trajectories: Vec::new(),
-            }
-        };
-        std::fs::create_dir_all(dir.join("shards"))
-            .map_err(|e| out_err(format!("cannot create the output folder: {e}")))?;
-        Ok(Self {
-            dir: dir.to_path_buf(),
-            manifest,
-        })
+                )
+            },
+        )?;
+        Ok(Self { writer })
     }
 
     /// Trajectories in the dataset.
     pub fn trajectories(&self) -> usize {
-        self.manifest.trajectories.len()
+        self.writer.manifest().trajectories.len()
     }
 
     /// The manifest as written.
     pub fn manifest(&self) -> &Manifest {
-        &self.manifest
+        self.writer.manifest()
     }
 
     /// Writes one trajectory (its shard, then the manifest with it appended).
@@ -479,15 +446,14 @@ impl Appender {
         if frames.is_empty() {
             bail!("a trajectory needs at least one frame");
         }
-        let id = self
-            .manifest
-            .trajectories
-            .iter()
-            .map(|t| t.id + 1)
-            .max()
-            .unwrap_or(0);
-        let rel = format!("shards/traj-{id:06}.safetensors");
-        let path = self.dir.join(&rel);
+        let id = self.writer.next_id();
+        let meta = TrajectoryMeta {
+            id,
+            mounting,
+            object_id,
+            object: object.to_string(),
+            split: split_of(cfg.seed, id, cfg.val_fraction),
+        };
         let n = frames.len();
         let t0 = frames[0].time;
         let nan = f64::NAN;
@@ -504,25 +470,10 @@ impl Appender {
             pad_poses: vec![[[nan; 7]; 2]; n],
             contact,
             obs: [left, right],
-            config_sha256: self.manifest.config_sha256.clone(),
+            config_sha256: String::new(),
         };
-        let bytes = write_shard(&path, &data)?;
-        self.manifest.trajectories.push(TrajectoryEntry {
-            id,
-            shard: rel,
-            bytes,
-            mounting: mounting.label(),
-            pair: mounting.pair(),
-            left: mounting.left,
-            right: mounting.right,
-            object_id,
-            object: object.to_string(),
-            split: split_of(cfg.seed, id, cfg.val_fraction),
-            time: data.time,
-            contact: data.contact.iter().map(|&c| u8::from(c)).collect(),
-        });
-        self.manifest.write(&self.dir)?;
-        Ok(self.manifest.trajectories.last().expect("just pushed"))
+        let entry = self.writer.write_shard(&meta, data)?;
+        Ok(self.writer.append(entry)?)
     }
 }
 
@@ -724,7 +675,7 @@ pub fn record(
         bail!(
             "{e}; the {} trajectories already written to {} are intact ({} this session)",
             session.total,
-            appender.dir.display(),
+            appender.writer.dir().display(),
             session.written
         );
     }
@@ -748,6 +699,7 @@ pub fn object_id(catalogue: &sim::IndentorCatalogue, object: &str) -> Result<usi
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::dataset::Dataset;
     use sensor_models::{EFleshObservation, FlexiTacObservation};
 
     fn ef(v: f32) -> Observation {

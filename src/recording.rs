@@ -10,21 +10,30 @@ use sensor_models::daimon::COMPOSITE_SHAPE;
 use sensor_models::observation::{DAIMON_SIZE, FLEXITAC_COLS, FLEXITAC_ROWS};
 use sensor_models::{DaimonParams, Observation};
 
-/// A recording written to `path` with no viewer running; finish it with [`finish`].
-pub fn create(app: &'static str, path: &Path) -> Result<(RecordingStream, std::path::PathBuf)> {
-    let tmp = path.with_extension("rrd.partial");
+/// A recording written to a temporary file beside `path` with no viewer running; finish it
+/// with [`finish`] (dropped unfinished, the temporary file is removed).
+pub fn create(
+    app: &'static str,
+    path: &Path,
+) -> Result<(RecordingStream, crate::dataset::atomic::TempFile)> {
+    let tmp = crate::dataset::atomic::temp_beside(path)
+        .with_context(|| format!("{}: cannot create the recording", path.display()))?;
     let rec = rerun::RecordingStreamBuilder::new(app)
-        .save(&tmp)
+        .save(tmp.path())
         .with_context(|| format!("{}: cannot create the recording", path.display()))?;
     Ok((rec, tmp))
 }
 
 /// Flushes the recording and moves it into place (atomic: no half-written `.rrd`).
-pub fn finish(rec: RecordingStream, tmp: &Path, path: &Path) -> Result<()> {
+pub fn finish(
+    rec: RecordingStream,
+    tmp: crate::dataset::atomic::TempFile,
+    path: &Path,
+) -> Result<()> {
     rec.flush_blocking()
         .with_context(|| format!("{}: cannot flush the recording", path.display()))?;
     drop(rec);
-    std::fs::rename(tmp, path)
+    crate::dataset::atomic::persist(tmp, path)
         .with_context(|| format!("{}: cannot move the recording into place", path.display()))?;
     Ok(())
 }

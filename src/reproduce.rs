@@ -20,14 +20,16 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
+use sensor_models::SensorKind;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 use crate::assets::AssetPaths;
-use crate::dataset::pairing::PairDataset;
+use crate::dataset::pairing::{PairDataset, PerPair};
 use crate::eval::draw::{self, PAIR_LABELS};
 use crate::eval::{self, EvalOptions, ModelMetrics, RunEvaluation, plots};
 use crate::experiment::Experiment;
+use crate::train::diagnose::SensorDiagnostics;
 use crate::train::loss::Objective;
 use crate::train::trainer::{RunDir, TrainOptions};
 use crate::train::{Backend, write_json};
@@ -35,40 +37,7 @@ use crate::train::{Backend, write_json};
 /// `format` of `report.json`.
 pub const REPORT_FORMAT: &str = "tactx-report/1";
 
-/// The `[reproduce]` section of a preset; every field has a default.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ReproduceConfig {
-    /// Objective variants trained on all three pair datasets.
-    #[serde(default = "all_variants")]
-    pub variants: Vec<Objective>,
-    /// Objective variants trained on D_DE and D_EF only, for the transitive D-F test.
-    #[serde(default = "all_variants")]
-    pub transitive_variants: Vec<Objective>,
-    /// Training seeds (empty: `train.seed`, else the preset's seed). Several give each
-    /// number as a mean and a spread.
-    #[serde(default)]
-    pub seeds: Vec<u64>,
-}
-
-fn all_variants() -> Vec<Objective> {
-    vec![
-        Objective::Tactx,
-        Objective::ReconOnly,
-        Objective::ContrastiveOnly,
-        Objective::L2Align,
-    ]
-}
-
-impl Default for ReproduceConfig {
-    fn default() -> Self {
-        Self {
-            variants: all_variants(),
-            transitive_variants: all_variants(),
-            seeds: Vec::new(),
-        }
-    }
-}
+pub use crate::config::reproduce::ReproduceConfig;
 
 /// Options of [`reproduce`].
 #[derive(Debug, Clone)]
@@ -131,7 +100,7 @@ impl Stages {
 }
 
 /// Mean and spread of a number over seeds.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct Stat {
     /// Mean over the seeds that have the number.
     pub mean: Option<f64>,
@@ -168,7 +137,7 @@ pub struct Headline {
     /// Seed.
     pub seed: u64,
     /// Mean positive-pair cosine per pair dataset (D_DE, D_EF, D_FD), validation.
-    pub pair_cosine: [Option<f64>; 3],
+    pub pair_cosine: PerPair<Option<f64>>,
     /// Mean over the three pair datasets.
     pub pair_cosine_mean: Option<f64>,
     /// Sensor-identity probe accuracy (chance 1/3).
@@ -189,11 +158,24 @@ pub struct Headline {
     pub recon_cross: Option<f64>,
     /// L1 of a decoder that always outputs the training mean, on the same targets.
     pub recon_mean_predictor: Option<f64>,
+    /// Per sensor (D, E, F), validation: KL of the posterior from the prior (nats, summed
+    /// over the latent).
+    #[serde(default)]
+    pub latent_kl: [Option<f64>; 3],
+    /// Per sensor: active latent units (posterior-mean variance over the data above 0.01).
+    #[serde(default)]
+    pub active_units: [Option<f64>; 3],
+    /// Per sensor: self-reconstruction L1 of g(mu) over the diagnostic frames.
+    #[serde(default)]
+    pub latent_recon_self: [Option<f64>; 3],
+    /// Per sensor: L1 of predicting every element's training mean on the same frames.
+    #[serde(default)]
+    pub latent_recon_mean: [Option<f64>; 3],
 }
 
 fn headline(seed: u64, full: &ModelMetrics, transitive: Option<&ModelMetrics>) -> Headline {
-    let pc: [Option<f64>; 3] = PairDataset::ALL.map(|p| full.pair_cosine[p.name()].mean);
-    let present: Vec<f64> = pc.iter().flatten().copied().collect();
+    let pc = full.pair_cosine.map(|c| c.mean);
+    let present: Vec<f64> = pc.iter().filter_map(|(_, v)| *v).collect();
     let object_chance = full
         .objects
         .self_sensor
@@ -223,14 +205,23 @@ fn headline(seed: u64, full: &ModelMetrics, transitive: Option<&ModelMetrics>) -
             .reconstruction
             .as_ref()
             .and_then(|r| r.scores.mean_predictor_mean),
+        latent_kl: per_sensor(full, |d| Some(d.kl)),
+        active_units: per_sensor(full, |d| Some(d.active_units as f64)),
+        latent_recon_self: per_sensor(full, |d| d.recon_self),
+        latent_recon_mean: per_sensor(full, |d| Some(d.recon_mean_predictor)),
     }
+}
+
+/// One number per sensor (D, E, F) from a model's latent diagnostics.
+fn per_sensor(m: &ModelMetrics, f: impl Fn(&SensorDiagnostics) -> Option<f64>) -> [Option<f64>; 3] {
+    SensorKind::ALL.map(|k| m.latent.as_ref().and_then(|l| l[k].as_ref()).and_then(&f))
 }
 
 /// Headline numbers over seeds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     /// Per pair dataset (`D_DE`, ...).
-    pub pair_cosine: BTreeMap<String, Stat>,
+    pub pair_cosine: PerPair<Stat>,
     /// Mean over the pair datasets.
     pub pair_cosine_mean: Stat,
     /// Sensor probe accuracy.
@@ -249,20 +240,23 @@ pub struct Summary {
     pub recon_cross: Stat,
     /// Mean-predictor L1.
     pub recon_mean_predictor: Stat,
+    /// Per sensor (D, E, F): posterior KL (nats).
+    #[serde(default)]
+    pub latent_kl: [Stat; 3],
+    /// Per sensor: active latent units.
+    #[serde(default)]
+    pub active_units: [Stat; 3],
+    /// Per sensor: self-reconstruction of g(mu) on the diagnostic frames.
+    #[serde(default)]
+    pub latent_recon_self: [Stat; 3],
+    /// Per sensor: the training-mean predictor on the same frames.
+    #[serde(default)]
+    pub latent_recon_mean: [Stat; 3],
 }
 
 fn summary(h: &[Headline]) -> Summary {
     Summary {
-        pair_cosine: PairDataset::ALL
-            .iter()
-            .enumerate()
-            .map(|(k, p)| {
-                (
-                    p.name().to_string(),
-                    Stat::of(h.iter().map(|x| x.pair_cosine[k])),
-                )
-            })
-            .collect(),
+        pair_cosine: PerPair::from_fn(|p| Stat::of(h.iter().map(|x| x.pair_cosine[p]))),
         pair_cosine_mean: Stat::of(h.iter().map(|x| x.pair_cosine_mean)),
         sensor_probe: Stat::of(h.iter().map(|x| x.sensor_probe)),
         sensor_probe_direction: Stat::of(h.iter().map(|x| x.sensor_probe_direction)),
@@ -272,6 +266,10 @@ fn summary(h: &[Headline]) -> Summary {
         recon_self: Stat::of(h.iter().map(|x| x.recon_self)),
         recon_cross: Stat::of(h.iter().map(|x| x.recon_cross)),
         recon_mean_predictor: Stat::of(h.iter().map(|x| x.recon_mean_predictor)),
+        latent_kl: [0, 1, 2].map(|k| Stat::of(h.iter().map(|x| x.latent_kl[k]))),
+        active_units: [0, 1, 2].map(|k| Stat::of(h.iter().map(|x| x.active_units[k]))),
+        latent_recon_self: [0, 1, 2].map(|k| Stat::of(h.iter().map(|x| x.latent_recon_self[k]))),
+        latent_recon_mean: [0, 1, 2].map(|k| Stat::of(h.iter().map(|x| x.latent_recon_mean[k]))),
     }
 }
 
@@ -575,7 +573,7 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
     stages.record("report".into(), t.elapsed().as_secs_f64(), false)?;
     report.stages = stages.list;
     write_json(&out.join("report.json"), &report)?;
-    crate::dataset::shard::write_atomic(&out.join("report.md"), markdown(&report).as_bytes())
+    crate::dataset::atomic::write(&out.join("report.md"), markdown(&report).as_bytes())
         .with_context(|| format!("{}: cannot write", out.join("report.md").display()))?;
     Ok(report)
 }
@@ -801,7 +799,7 @@ fn write_figures(
             report
                 .variants
                 .iter()
-                .map(|v| mean_spread(&v.summary.pair_cosine[p.name()]))
+                .map(|v| mean_spread(&v.summary.pair_cosine[*p]))
                 .collect()
         })
         .collect();
@@ -824,9 +822,9 @@ fn write_figures(
     let samples: Vec<Vec<Vec<f32>>> = PairDataset::ALL
         .iter()
         .map(|p| {
-            std::iter::once(first.untrained.pair_cosine[p.name()].values.clone())
+            std::iter::once(first.untrained.pair_cosine[*p].values.clone())
                 .chain(rcfg.variants.iter().map(|o| {
-                    evals[&(s0, *o, false)].trained.pair_cosine[p.name()]
+                    evals[&(s0, *o, false)].trained.pair_cosine[*p]
                         .values
                         .clone()
                 }))
@@ -943,6 +941,54 @@ fn write_figures(
     Ok(())
 }
 
+/// Does the latent carry the contact: per-sensor KL, active units and self-reconstruction of
+/// the posterior mean against the training-mean predictor, validation.
+fn latent_section(s: &mut String, r: &Report) {
+    use std::fmt::Write as _;
+    if r.variants
+        .iter()
+        .all(|v| v.summary.latent_kl.iter().all(|k| k.n == 0))
+    {
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "\n## Does the latent carry the contact? (validation, per sensor D / E / F)\n\n\
+         | variant | KL (nats, summed over the latent) | active units | self-recon of g(mu) | \
+         training-mean predictor |\n|---|---|---|---|---|"
+    );
+    let three = |st: &[Stat; 3]| {
+        st.iter()
+            .map(|x| cell(x, false))
+            .collect::<Vec<_>>()
+            .join(" / ")
+    };
+    let units = |st: &[Stat; 3]| {
+        st.iter()
+            .map(|x| x.mean.map_or("—".to_string(), |m| format!("{m:.1}")))
+            .collect::<Vec<_>>()
+            .join(" / ")
+    };
+    for v in &r.variants {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} |",
+            v.objective.name(),
+            three(&v.summary.latent_kl),
+            units(&v.summary.active_units),
+            three(&v.summary.latent_recon_self),
+            three(&v.summary.latent_recon_mean)
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nA KL of a few tenths of a nat, no active unit (Burda et al.'s criterion: the \
+         posterior mean's variance over the data above 0.01) and a reconstruction no better \
+         than the per-element training mean mean the posterior has collapsed: the decoders \
+         see prior noise and output the mean."
+    );
+}
+
 fn cell(s: &Stat, percent: bool) -> String {
     let k = if percent { 100.0 } else { 1.0 };
     match (s.mean, s.std) {
@@ -1013,9 +1059,9 @@ pub fn markdown(r: &Report) -> String {
     let row = |name: &str, sm: &Summary| {
         format!(
             "| {name} | {} | {} | {} | {} |",
-            cell(&sm.pair_cosine["D_DE"], false),
-            cell(&sm.pair_cosine["D_EF"], false),
-            cell(&sm.pair_cosine["D_FD"], false),
+            cell(&sm.pair_cosine.de, false),
+            cell(&sm.pair_cosine.ef, false),
+            cell(&sm.pair_cosine.fd, false),
             cell(&sm.pair_cosine_mean, false)
         )
     };
@@ -1147,6 +1193,7 @@ pub fn markdown(r: &Report) -> String {
             );
         }
     }
+    latent_section(&mut s, r);
     if !r.stages.is_empty() {
         let _ = writeln!(
             s,

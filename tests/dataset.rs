@@ -263,3 +263,52 @@ fn a_resumed_run_never_adopts_a_shard_of_another_preset() {
     let line = err_line(&generate(tmp.path(), &out, 2));
     assert!(line.contains("another preset"), "{line}");
 }
+
+/// A disk that fills mid-write gives one line naming the file and leaves nothing that looks
+/// complete. The full disk is a file-size limit (`ulimit -f`, with SIGXFSZ ignored so that
+/// the write fails with EFBIG, as a full disk fails with ENOSPC): the first Daimon shard (8
+/// MB) cannot be written under 1 MB.
+#[cfg(unix)]
+#[test]
+fn a_full_disk_mid_write_gives_one_line_and_leaves_nothing_that_looks_complete() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tmp.path().join("tiny.toml");
+    std::fs::write(&cfg, TINY).unwrap();
+    let out = tmp.path().join("full");
+    let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+    let run = Command::new("bash")
+        .arg("-c")
+        .arg("ulimit -f 1024; trap '' XFSZ; exec \"$0\" \"$@\"")
+        .arg(env!("CARGO_BIN_EXE_tactx"))
+        .args(["generate", "--config", cfg.to_str().unwrap()])
+        .args(["--out", out.to_str().unwrap(), "--threads", "1"])
+        .args(["--assets", assets.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let line = err_line(&run);
+    assert!(
+        line.contains("traj-") && line.contains("cannot write"),
+        "{line}"
+    );
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(
+        stderr.lines().filter(|l| l.starts_with("error")).count(),
+        1,
+        "{stderr}"
+    );
+    assert!(!out.join("manifest.json").exists());
+    // Whatever sits under a final name is whole; no temporary file is left.
+    for e in std::fs::read_dir(out.join("shards")).unwrap() {
+        let p = e.unwrap().path();
+        let name = p.file_name().unwrap().to_string_lossy().to_string();
+        assert!(!name.ends_with(".partial"), "left behind: {name}");
+        let bytes = std::fs::read(&p).unwrap();
+        assert!(
+            safetensors::SafeTensors::deserialize(&bytes).is_ok(),
+            "{name} looks complete but does not parse"
+        );
+    }
+    // With room again, the same command finishes the dataset.
+    ok(&generate(tmp.path(), &out, 1));
+    assert!(Dataset::open(&out).is_ok());
+}

@@ -22,10 +22,7 @@ fn assets() -> std::path::PathBuf {
 
 #[test]
 fn the_driver_decodes_the_emulated_eflesh_as_simulated() {
-    let usable =
-        hardware::emulate::open_pty().and_then(|p| open_serial(&p.path, 115_200).map(|_| ()));
-    if let Err(e) = usable {
-        eprintln!("skipped: no usable pseudo-terminal on this machine: {e}");
+    if !hardware::emulate::pty_tests_can_run() {
         return;
     }
     let tmp = tempfile::tempdir().unwrap();

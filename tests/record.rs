@@ -47,25 +47,15 @@ fn assets() -> PathBuf {
 /// small machine would skew the two devices' clocks more than a real rig's.
 static RIG: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
-/// Whether this machine can open and use a pseudo-terminal (says so when not).
-fn pty_usable() -> bool {
-    let usable = hardware::emulate::open_pty()
-        .and_then(|p| hardware::driver::open_serial(&p.path, 115_200).map(|_| ()));
-    if let Err(e) = &usable {
-        eprintln!("skipped: no usable pseudo-terminal on this machine: {e}");
-    }
-    usable.is_ok()
-}
-
 /// The rig's turn, a folder and the emulators' preset in it; `None` (skipped, saying why)
-/// without a usable pseudo-terminal.
+/// without a usable pseudo-terminal where `TACTX_NO_PTY=1` says so (a failure otherwise).
 fn rig() -> Option<(
     std::sync::MutexGuard<'static, ()>,
     tempfile::TempDir,
     PathBuf,
 )> {
     let turn = RIG.lock().unwrap_or_else(|e| e.into_inner());
-    if !pty_usable() {
+    if !hardware::emulate::pty_tests_can_run() {
         return None;
     }
     let tmp = tempfile::tempdir().unwrap();
@@ -109,8 +99,8 @@ fn a_recording_of_two_emulated_devices_is_a_dataset_that_trains() {
     // so that both splits have contact frames to train and validate on.
     let seed = (0..1000u64)
         .find(|&s| {
-            tactx::dataset::generate::split_of(s, 0, 0.5) == Split::Train
-                && tactx::dataset::generate::split_of(s, 1, 0.5) == Split::Val
+            tactx::dataset::writer::split_of(s, 0, 0.5) == Split::Train
+                && tactx::dataset::writer::split_of(s, 1, 0.5) == Split::Val
         })
         .unwrap();
     // Each device at its own rate (the grasp keeps its duration); pairing resamples to 30 Hz.

@@ -13,6 +13,7 @@ use std::sync::OnceLock;
 use burn::module::Module;
 use sensor_models::SensorKind;
 use tactx::dataset::manifest::Split;
+use tactx::dataset::pairing::PairDataset;
 use tactx::train::checkpoint::DeployedEncoder;
 use tactx::train::data::TrainData;
 use tactx::train::trainer::{self, RunDir, TrainOptions};
@@ -147,7 +148,7 @@ fn training_lowers_the_losses_and_aligns_pairs_beyond_an_untrained_model() {
             "{pair}: train cosine untrained {b} trained {a}"
         );
     }
-    let mean = |v: &[(String, f64)]| v.iter().map(|x| x.1).sum::<f64>() / v.len() as f64;
+    let mean = |v: &[(PairDataset, f64)]| v.iter().map(|x| x.1).sum::<f64>() / v.len() as f64;
     assert!(
         mean(&va1) > mean(&va0) + 0.1,
         "val cosine untrained {va0:?} trained {va1:?}"
@@ -156,7 +157,7 @@ fn training_lowers_the_losses_and_aligns_pairs_beyond_an_untrained_model() {
         va1,
         last.val
             .iter()
-            .map(|(k, t)| (k.clone(), t.cosine))
+            .map(|(k, t)| (*k, t.cosine))
             .collect::<Vec<_>>()
     );
 
@@ -329,8 +330,8 @@ fn train_and_encode_from_the_command_line() {
     assert_eq!(lines.lines().count(), 2);
     for line in lines.lines() {
         let m: tactx::train::trainer::EpochMetrics = serde_json::from_str(line).unwrap();
-        let pairs: Vec<&String> = m.train.keys().collect();
-        assert_eq!(pairs, ["D_DE", "D_EF"]);
+        let pairs: Vec<&PairDataset> = m.train.keys().collect();
+        assert_eq!(pairs, [&PairDataset::De, &PairDataset::Ef]);
         assert_eq!(m.val.keys().collect::<Vec<_>>(), pairs);
     }
     let e = err_line(&train(&[]));

@@ -97,3 +97,26 @@ impl Pacer {
 pub fn unread(slave: &serialport::TTYPort) -> u32 {
     serialport::SerialPort::bytes_to_read(slave).unwrap_or(0)
 }
+
+/// The environment variable that declares a machine without usable pseudo-terminals
+/// (README, "Tests"): set to `1`, the tests that need one skip and say so; unset, they fail.
+pub const NO_PTY_ENV: &str = "TACTX_NO_PTY";
+
+/// For the tests that drive a pseudo-terminal: `true` when this machine can open and use
+/// one. Where it cannot, returns `false` (the caller skips, printing why) only if
+/// [`NO_PTY_ENV`] is `1`, and panics otherwise, so a test that cannot run never passes
+/// silently.
+pub fn pty_tests_can_run() -> bool {
+    let usable = open_pty().and_then(|p| crate::driver::open_serial(&p.path, 115_200).map(|_| ()));
+    match usable {
+        Ok(()) => true,
+        Err(e) if std::env::var(NO_PTY_ENV).as_deref() == Ok("1") => {
+            eprintln!("skipped ({NO_PTY_ENV}=1): no usable pseudo-terminal on this machine: {e}");
+            false
+        }
+        Err(e) => panic!(
+            "no usable pseudo-terminal on this machine ({e}); on a machine without one, set \
+             {NO_PTY_ENV}=1 to skip the tests that need it"
+        ),
+    }
+}

@@ -1,5 +1,5 @@
-//! The real sensors' wire formats, as their public device software defines them
-//! (`SENSOR_FACTS.md`): streaming parsers for the eFlesh (AnySkin board, binary burst and
+//! The real sensors' wire formats, as their public device software defines them (see
+//! docs/wire-formats.md): streaming parsers for the eFlesh (AnySkin board, binary burst and
 //! text modes) and FlexiTac serial streams, the FlexiTac host processing, the Daimon frame
 //! stream that the vendor software's depth and shear fields are sent over, and the encoders
 //! that write the same bytes (for emulation and tests).

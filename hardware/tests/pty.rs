@@ -31,22 +31,14 @@ fn observations(n: usize) -> Vec<EFleshObservation> {
 }
 
 /// A pseudo-terminal and its device opened as a serial port, or None (with a note) where
-/// the machine has no pseudo-terminals to give.
+/// the machine has none to give and `TACTX_NO_PTY=1` says so; a failure otherwise.
 fn pty(baud: u32) -> Option<(emulate::Pty, Box<dyn serialport::SerialPort>)> {
-    let p = match open_pty() {
-        Ok(p) => p,
-        Err(e) => {
-            eprintln!("skipped: {e}");
-            return None;
-        }
-    };
-    match open_serial(&p.path, baud) {
-        Ok(port) => Some((p, port)),
-        Err(e) => {
-            eprintln!("skipped: {e}");
-            None
-        }
+    if !emulate::pty_tests_can_run() {
+        return None;
     }
+    let p = open_pty().expect("a pseudo-terminal opened a moment ago");
+    let port = open_serial(&p.path, baud).expect("its device opened a moment ago");
+    Some((p, port))
 }
 
 fn collect(src: &mut dyn TactileSource) -> (Vec<Observation>, Option<String>) {

@@ -325,7 +325,8 @@ mod tests {
 
     #[test]
     fn rest_field_is_in_the_published_range() {
-        // SENSOR_FACTS: z about 7,000 to 12,000 uT at each chip, x and y up to a few thousand.
+        // Published range (docs/physics.md, eFlesh): z about 7,000 to 12,000 uT at each chip,
+        // x and y up to a few thousand.
         let m = EFlesh::new(EFleshParams::builtin());
         let rest = m.rest_field_ut();
         for c in 0..MAGNETOMETERS {
@@ -421,7 +422,8 @@ mod tests {
             assert!(peak > last, "{f} N: peak change {peak} uT not above {last}");
             last = peak;
         }
-        // SENSOR_FACTS: changes of about 84 uT at light load up to thousands at heavy load.
+        // Published range (docs/physics.md, eFlesh): changes of about 84 uT at light load up
+        // to thousands at heavy load.
         assert!(
             (300.0..20_000.0).contains(&last),
             "peak change at 8 N: {last} uT"

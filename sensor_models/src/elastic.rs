@@ -1,7 +1,8 @@
 //! Contact mechanics of the sensors' elastic skins, shared by the three models.
 //!
 //! Two limits of an elastic layer pressed by a rigid indentor (Johnson, *Contact Mechanics*,
-//! 1985; SENSOR_FACTS.md):
+//! 1985; formulas, signs and sources in docs/physics.md, "Contact mechanics shared by the three
+//! models"):
 //! - [`WinklerLayer`], a thin layer on a rigid backing, or a lattice whose cells deform on
 //!   their own: a bed of springs, `p = k (d - h)` where it touches. A sphere gives `F ~ d^2`,
 //!   a flat punch `F ~ d`.

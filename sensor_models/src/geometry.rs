@@ -4,7 +4,8 @@
 //! Every solid is convex, or a convex solid minus a convex hole (the ring), so the part of a
 //! line inside it is one interval (or an interval minus an interval). The query is closed
 //! form for every shape: a few hundred nanoseconds per line, which keeps a 224x224 depth map
-//! in the tens of microseconds (CRATE_NOTES: generic GJK ray casts cost 16-68 ms per frame).
+//! in the tens of microseconds (generic GJK ray casts cost 16-68 ms per frame; see
+//! docs/crate-notes.md, rapier).
 
 use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};

@@ -21,6 +21,7 @@ pub mod flexitac;
 pub mod geometry;
 pub mod observation;
 pub mod params;
+pub mod seed;
 pub mod source;
 pub mod traction;
 

@@ -50,6 +50,16 @@ impl SensorKind {
     }
 }
 
+impl std::str::FromStr for SensorKind {
+    type Err = String;
+    /// As [`SensorKind::parse`], with an error naming the accepted spellings.
+    fn from_str(s: &str) -> Result<Self, String> {
+        Self::parse(s.trim()).ok_or_else(|| {
+            format!("unknown sensor `{s}`: expected daimon, eflesh or flexitac (or D, E, F)")
+        })
+    }
+}
+
 impl std::fmt::Display for SensorKind {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.name())

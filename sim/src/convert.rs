@@ -1,5 +1,5 @@
 //! Conversions between the crate's f64 nalgebra poses and rapier's f32 glam types, through
-//! plain arrays (rapier 0.36 math is glam; see CRATE_NOTES.md).
+//! plain arrays (rapier 0.36 math is glam; see docs/crate-notes.md, rapier).
 //!
 //! Everything geometric in this crate is computed in f64 nalgebra; rapier's types appear only
 //! where a body, collider or joint is built or read back.

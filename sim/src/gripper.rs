@@ -2,12 +2,13 @@
 //! that opens and closes the two sensor pads), and its rapier form in one world.
 //!
 //! In rapier every moving URDF joint is a multibody joint (reduced coordinates). The finger
-//! joints are driven by `ForceBased` position motors (stiffness in N/m, CRATE_NOTES) whose
-//! force limit is the commanded grasp force, itself capped by the URDF effort; a `<mimic>`
-//! joint carries no motor of its own and follows its leader through a multibody DOF coupling
-//! `q2 = multiplier * q1 + offset`, like a rack or tendon. By virtual work, the leader's motor
-//! then pushes its own finger and every mimic finger, so its force limit is the per-finger
-//! grasp force times `1 + sum(|multiplier|)` (2 for the Franka hand).
+//! joints are driven by `ForceBased` position motors (stiffness in N/m; see
+//! docs/crate-notes.md, rapier) whose force limit is the commanded grasp force, itself
+//! capped by the URDF effort; a `<mimic>` joint carries no motor of its own and follows its
+//! leader through a multibody DOF coupling `q2 = multiplier * q1 + offset`, like a rack or
+//! tendon. By virtual work, the leader's motor then pushes its own finger and every mimic
+//! finger, so its force limit is the per-finger grasp force times `1 + sum(|multiplier|)` (2
+//! for the Franka hand).
 //!
 //! Each pad's skin is a body of its own on its finger, free in the pad plane and held by
 //! springs of the skin's shear stiffness: the two pads then share a tangential load as two

@@ -31,7 +31,8 @@ pub use gripper::{Gripper, Side};
 pub use indentor::{ContactClass, Indentor, IndentorCatalogue};
 pub use pad_contact::{CONTACT_FORCE_EPS, SLIDING_RATIO};
 pub use protocol::{
-    PhaseFrames, ProtocolConfig, Simulator, episode_seed, simulate_trajectory, splitmix64,
+    PhaseFrames, ProtocolConfig, Simulator, episode_seed, finger_noise_seed, simulate_trajectory,
+    splitmix64,
 };
 pub use scene::{PhysicsConfig, world_from_grasp};
 pub use trajectory::{Frame, Phase, Randomization, Trajectory};

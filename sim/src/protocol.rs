@@ -212,17 +212,20 @@ impl ProtocolConfig {
     }
 }
 
-/// SplitMix64 (Steele, Lea, Flood 2014): a bijective 64-bit mixer.
-pub fn splitmix64(x: u64) -> u64 {
-    let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
+pub use sensor_models::seed::splitmix64;
 
 /// The RNG seed of one episode: `splitmix64(seed ^ splitmix64(episode))`.
 pub fn episode_seed(seed: u64, episode: u64) -> u64 {
     splitmix64(seed ^ splitmix64(episode))
+}
+
+/// The seed of the sensor noise of one finger (0 left, 1 right) in one episode:
+/// `splitmix64(episode_seed(seed, episode) ^ (finger + 1))`. Every producer of observations
+/// (the dataset generator, the grasp survey, the emulator, task demonstrations) draws a
+/// finger's noise from `ChaCha8Rng::seed_from_u64` of this, and nothing else, so the same
+/// (seed, episode, finger) gives the same noise everywhere.
+pub fn finger_noise_seed(seed: u64, episode: u64, finger: usize) -> u64 {
+    splitmix64(episode_seed(seed, episode) ^ (finger as u64 + 1))
 }
 
 /// The loaded assets: the gripper (its URDF parsed once) and the indentor catalogue. Plain

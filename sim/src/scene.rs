@@ -212,7 +212,8 @@ impl Scene {
         p.length_unit = cfg.length_unit as f32;
         p.normalized_max_corrective_velocity =
             (cfg.max_corrective_velocity / cfg.length_unit) as f32;
-        // Stale recycled contacts misreport geometry (CRATE_NOTES): always recompute.
+        // Stale recycled contacts misreport geometry (docs/crate-notes.md, rapier): always
+        // recompute.
         p.contact_recycling = false;
         p.contact_softness = SpringCoefficients::new(
             cfg.contact_frequency as f32,

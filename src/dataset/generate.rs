@@ -11,50 +11,18 @@ use std::path::Path;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
 
 use sensor_models::Observation;
-use sim::{Simulator, splitmix64};
+use sim::Simulator;
 
-use super::DatasetError;
-use super::manifest::{FORMAT, Manifest, Split, TrajectoryEntry};
+use super::manifest::{Manifest, Split, TrajectoryEntry};
 use super::pairing::{Mounting, contact_gate};
-use super::shard::{Shard, ShardData, write_shard};
+use super::shard::ShardData;
+use super::writer::{DatasetWriter, TrajectoryMeta, split_of};
 use crate::experiment::Experiment;
 use crate::sensors::SensorSet;
 
-/// The `[dataset]` section of an experiment preset.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct DatasetConfig {
-    /// Trajectories per mounting configuration (the paper: about 445).
-    pub trajectories_per_config: usize,
-    /// Fraction of trajectories in the validation split (default: 0.2).
-    #[serde(default = "default_val_fraction")]
-    pub val_fraction: f64,
-    /// Objects to use, cycled through in order (empty: the whole catalogue).
-    #[serde(default)]
-    pub indentors: Vec<String>,
-}
-
-fn default_val_fraction() -> f64 {
-    0.2
-}
-
-/// Salt of the split draw, so it is independent of the trajectory's physics draws.
-const SPLIT_SALT: u64 = 0x7370_6c69_745f_7631;
-
-/// The episode-level split: each trajectory goes to validation with probability
-/// `val_fraction`, from its own hash, so validation is spread across the recording order.
-pub fn split_of(seed: u64, id: u64, val_fraction: f64) -> Split {
-    let u = (splitmix64(seed ^ splitmix64(id ^ SPLIT_SALT)) >> 11) as f64 / (1u64 << 53) as f64;
-    if u < val_fraction {
-        Split::Val
-    } else {
-        Split::Train
-    }
-}
+pub use crate::config::dataset::DatasetConfig;
 
 /// One planned trajectory.
 #[derive(Debug, Clone)]
@@ -78,38 +46,13 @@ pub fn generate(
         .dataset
         .as_ref()
         .ok_or_else(|| anyhow::anyhow!("the preset has no [dataset] section"))?;
-    let config_sha256 = format!("{:x}", Sha256::digest(config_text.as_bytes()));
-    let out_err = |what: String| DatasetError::Output {
-        path: out.to_path_buf(),
-        what,
-    };
-    let manifest_path = out.join("manifest.json");
-    if manifest_path.exists() {
-        let old = super::manifest::Dataset::open(out)?;
-        if old.manifest.config_sha256 != config_sha256 {
-            return Err(out_err(
-                "holds a dataset made from another preset; choose another --out or delete it"
-                    .into(),
-            )
-            .into());
-        }
-    }
-    let shards = out.join("shards");
-    std::fs::create_dir_all(&shards)
-        .map_err(|e| out_err(format!("cannot create the output folder: {e}")))?;
-    // Half-written shards of an interrupted run: never renamed into place, safe to drop.
-    for entry in
-        std::fs::read_dir(&shards).map_err(|e| out_err(format!("cannot list shards/: {e}")))?
-    {
-        let path = entry
-            .map_err(|e| out_err(format!("cannot list shards/: {e}")))?
-            .path();
-        if path.extension().is_some_and(|x| x == "partial") {
-            std::fs::remove_file(&path)
-                .map_err(|e| out_err(format!("cannot remove {}: {e}", path.display())))?;
-        }
-    }
-
+    let writer = DatasetWriter::open(
+        out,
+        config_text.to_string(),
+        sensors.eflesh.params().magnetometers.clone(),
+        &[],
+        |_| "holds a dataset made from another preset; choose another --out or delete it".into(),
+    )?;
     let catalogue = sim.catalogue();
     let names: Vec<String> = if cfg.indentors.is_empty() {
         catalogue.names().map(String::from).collect()
@@ -142,8 +85,7 @@ pub fn generate(
         sensors,
         exp,
         cfg,
-        out,
-        config_sha256: &config_sha256,
+        writer: &writer,
     };
     let entries: Vec<TrajectoryEntry> = jobs
         .par_iter()
@@ -153,30 +95,8 @@ pub fn generate(
             entry
         })
         .collect::<anyhow::Result<_>>()?;
-    let manifest = Manifest {
-        format: FORMAT.into(),
-        config: config_text.into(),
-        config_sha256,
-        eflesh_magnetometers: sensors.eflesh.params().magnetometers.clone(),
-        channels: CHANNELS.iter().map(|s| s.to_string()).collect(),
-        rotation: ROTATION.into(),
-        trajectories: entries,
-    };
-    manifest.write(out)?;
-    Ok(manifest)
+    Ok(writer.finish(entries)?)
 }
-
-/// The units and encodings of the stored channels (copied into every manifest).
-pub const CHANNELS: [&str; 5] = [
-    "daimon: depth (mm, positive into the gel), shear x, shear y (mm); stored as int8 with a per-frame, per-channel float32 scale (mm per step): x = q * scale, error <= 0.39 % of the frame's channel peak",
-    "eflesh: baseline-subtracted magnetic flux density (uT), float32, ordered x0, y0, z0, ..., x4, y4, z4",
-    "flexitac: processed pressure clip(raw - baseline - 25, 0, 100) / 100 in [0, 1], float32, 12 rows (pad y) x 16 columns (pad x); raw wire bytes as uint8",
-    "daimon image rows run along pad y (row 0 at -12 mm), columns along pad x",
-    "contact: 1 if Daimon |depth| mean > 0.003 mm or FlexiTac grid mean > 0.01 (the paper's gate), else 0",
-];
-
-/// How the load-time rotation works (copied into every manifest).
-pub const ROTATION: &str = "shards store each finger's reading as recorded; at load time the right finger's sensor is turned by 180 degrees about the gripper's approach axis (pad y): columns mirrored (x -> -x), in-plane x components negated, eFlesh chips at mirrored positions swapped; normal components keep their sign";
 
 /// Simulates, observes and writes trajectory `id` (mounting `mounting`, object `object`) of
 /// `exp` into `out/shards/`, as `generate` does for each of its jobs; returns its manifest
@@ -200,22 +120,26 @@ pub fn write_trajectory(
         .names()
         .position(|n| n == object)
         .ok_or_else(|| anyhow::anyhow!("unknown object {object}"))?;
-    std::fs::create_dir_all(out.join("shards"))?;
     let job = Job {
         id,
         mounting,
         object_id,
         object: object.to_string(),
     };
-    let config_sha256 = format!("{:x}", Sha256::digest(toml::to_string(exp)?.as_bytes()));
+    let writer = DatasetWriter::open(
+        out,
+        toml::to_string(exp)?,
+        sensors.eflesh.params().magnetometers.clone(),
+        &[],
+        |_| "holds a dataset made from another preset".into(),
+    )?;
     run_job(
         &Plan {
             sim,
             sensors,
             exp,
             cfg,
-            out,
-            config_sha256: &config_sha256,
+            writer: &writer,
         },
         &job,
     )
@@ -227,9 +151,7 @@ struct Plan<'a> {
     sensors: &'a SensorSet,
     exp: &'a Experiment,
     cfg: &'a DatasetConfig,
-    out: &'a Path,
-    /// SHA-256 of the preset, stamped into every shard.
-    config_sha256: &'a str,
+    writer: &'a DatasetWriter,
 }
 
 fn run_job(plan: &Plan<'_>, job: &Job) -> anyhow::Result<TrajectoryEntry> {
@@ -238,41 +160,26 @@ fn run_job(plan: &Plan<'_>, job: &Job) -> anyhow::Result<TrajectoryEntry> {
         sensors,
         exp,
         cfg,
-        out,
-        config_sha256,
+        writer,
     } = *plan;
     let frames = exp.protocol.phases.total();
-    let rel = format!("shards/traj-{:06}.safetensors", job.id);
-    let path = out.join(&rel);
-    let split = split_of(exp.seed, job.id, cfg.val_fraction);
-    let sides = [job.mounting.left, job.mounting.right];
-    let entry = |bytes: u64, time: Vec<f64>, contact: Vec<bool>| TrajectoryEntry {
+    let meta = TrajectoryMeta {
         id: job.id,
-        shard: rel.clone(),
-        bytes,
-        mounting: job.mounting.label(),
-        pair: job.mounting.pair(),
-        left: sides[0],
-        right: sides[1],
+        mounting: job.mounting,
         object_id: job.object_id,
         object: job.object.clone(),
-        split,
-        time,
-        contact: contact.into_iter().map(u8::from).collect(),
+        split: split_of(exp.seed, job.id, cfg.val_fraction),
     };
-    // Resume: a finished shard (it was renamed into place whole) that maps and checks.
-    if let Ok(len) = std::fs::metadata(&path).map(|m| m.len())
-        && let Ok(shard) = Shard::open(&path, frames, sides, len)
-        && shard.config_sha256() == Some(config_sha256)
-    {
-        return Ok(entry(len, shard.time(), shard.contact()));
+    let sides = [job.mounting.left, job.mounting.right];
+    // Resume: a finished shard of this preset is kept.
+    if let Some(entry) = writer.existing(&meta, frames) {
+        return Ok(entry);
     }
     let traj = sim.simulate(&job.object, &exp.protocol, exp.seed, job.id)?;
-    let episode_seed = sim::episode_seed(exp.seed, job.id);
     let mut obs: [Vec<Observation>; 2] = [Vec::with_capacity(frames), Vec::with_capacity(frames)];
     for (side, kind) in sides.iter().enumerate() {
         // Each finger's sensor noise from its own stream of (seed, trajectory, side).
-        let mut rng = ChaCha8Rng::seed_from_u64(splitmix64(episode_seed ^ (side as u64 + 1)));
+        let mut rng = ChaCha8Rng::seed_from_u64(sim::finger_noise_seed(exp.seed, job.id, side));
         let model = sensors.get(*kind);
         obs[side] = traj
             .frames
@@ -303,12 +210,11 @@ fn run_job(plan: &Plan<'_>, job: &Job) -> anyhow::Result<TrajectoryEntry> {
             .iter()
             .map(|f| [pose(&f.pad_poses[0]), pose(&f.pad_poses[1])])
             .collect(),
-        contact: contact.clone(),
+        contact,
         obs,
-        config_sha256: config_sha256.to_string(),
+        config_sha256: String::new(),
     };
-    let bytes = write_shard(&path, &data)?;
-    Ok(entry(bytes, data.time, contact))
+    Ok(writer.write_shard(&meta, data)?)
 }
 
 /// The summary table of a manifest, laid out like the paper's "Pretraining data composition".

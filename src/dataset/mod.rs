@@ -1,52 +1,7 @@
-//! The paired dataset: the one boundary between generation and training.
-//!
-//! On disk (a folder): `manifest.json` (the experiment, the sensors' channel units and
-//! encodings, one entry per trajectory with its mounting, pair dataset, object, split and
-//! per-frame timestamps and contact labels) and `shards/traj-NNNNNN.safetensors`, one per
-//! trajectory, holding both fingers' observations as recorded (see [`format`]). Readable from
-//! Python with `safetensors.numpy` and `json` alone (README shows how); read here by
-//! memory-mapping ([`reader`]).
-//!
-//! Pairing follows the paper's Appendix A ([`pairing`]): three pair datasets D_DE, D_EF, D_FD
-//! over six mounting configurations, the one-time 180-degree rotation of one sensor of each
-//! pair applied at load time, and the contact gate.
+//! The paired dataset. Its format (manifest, shards, pairing, split, contact gate) and its one
+//! writer live in the `dataset` crate, re-exported here; this module adds the simulator as
+//! a producer ([`generate`]). `tactx record` is the other ([`crate::record`]).
 
-pub mod format;
+pub use ::dataset::*;
+
 pub mod generate;
-pub mod manifest;
-pub mod pairing;
-pub mod shard;
-
-use std::path::PathBuf;
-
-pub use manifest::{Manifest, Split, TrajectoryEntry};
-pub use shard::Shard;
-
-/// What can be wrong with a dataset on disk: one line naming the file and what was expected.
-#[derive(Debug, thiserror::Error)]
-pub enum DatasetError {
-    /// The manifest cannot be read or parsed.
-    #[error("{path}: {what}")]
-    Manifest {
-        /// The manifest file.
-        path: PathBuf,
-        /// What is wrong, naming the field.
-        what: String,
-    },
-    /// A shard is missing, truncated or corrupted.
-    #[error("{path}: {what}")]
-    Shard {
-        /// The shard file.
-        path: PathBuf,
-        /// What is wrong.
-        what: String,
-    },
-    /// The output folder cannot be used.
-    #[error("{path}: {what}")]
-    Output {
-        /// The folder or file.
-        path: PathBuf,
-        /// What is wrong.
-        what: String,
-    },
-}

@@ -22,7 +22,7 @@ pub fn run_figures(e: &RunEvaluation, out: &Path) -> Result<()> {
         .map(|p| {
             [&e.untrained, &e.trained]
                 .iter()
-                .map(|m| m.pair_cosine[p.name()].values.clone())
+                .map(|m| m.pair_cosine[*p].values.clone())
                 .collect()
         })
         .collect();
@@ -196,5 +196,5 @@ pub fn recording(models: &[(String, &ModelMetrics)], path: &Path) -> Result<()> 
             }
         }
     }
-    crate::recording::finish(rec, &tmp, path)
+    crate::recording::finish(rec, tmp, path)
 }

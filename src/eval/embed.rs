@@ -5,49 +5,8 @@ use nalgebra::{DMatrix, SymmetricEigen};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
-use serde::{Deserialize, Serialize};
 
-/// t-SNE settings.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TsneConfig {
-    /// Points embedded at most (evenly spaced over the rows when there are more).
-    #[serde(default = "default_points")]
-    pub points: usize,
-    /// Perplexity (lowered to (n - 1) / 3 for small sets, as t-SNE requires).
-    #[serde(default = "default_perplexity")]
-    pub perplexity: f32,
-    /// Gradient-descent epochs.
-    #[serde(default = "default_epochs")]
-    pub epochs: usize,
-    /// Barnes-Hut accuracy parameter theta.
-    #[serde(default = "default_theta")]
-    pub theta: f32,
-}
-
-fn default_points() -> usize {
-    1500
-}
-fn default_perplexity() -> f32 {
-    30.0
-}
-fn default_epochs() -> usize {
-    1000
-}
-fn default_theta() -> f32 {
-    0.5
-}
-
-impl Default for TsneConfig {
-    fn default() -> Self {
-        Self {
-            points: default_points(),
-            perplexity: default_perplexity(),
-            epochs: default_epochs(),
-            theta: default_theta(),
-        }
-    }
-}
+pub use crate::config::evaluate::TsneConfig;
 
 /// At most `max` indices evenly spaced over `0..n`.
 pub fn evenly_spaced(n: usize, max: usize) -> Vec<usize> {

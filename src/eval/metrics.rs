@@ -145,33 +145,7 @@ pub struct Score {
     pub test: usize,
 }
 
-/// Settings of the linear classifiers (multinomial logistic regression, L-BFGS).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ClassifierConfig {
-    /// L2 penalty on the weights (on standardized features, summed-loss scale).
-    #[serde(default = "default_alpha")]
-    pub alpha: f64,
-    /// L-BFGS iterations at most.
-    #[serde(default = "default_iterations")]
-    pub max_iterations: u64,
-}
-
-fn default_alpha() -> f64 {
-    1.0
-}
-fn default_iterations() -> u64 {
-    200
-}
-
-impl Default for ClassifierConfig {
-    fn default() -> Self {
-        Self {
-            alpha: default_alpha(),
-            max_iterations: default_iterations(),
-        }
-    }
-}
+pub use crate::config::evaluate::ClassifierConfig;
 
 /// Per-feature standardization fitted on training features.
 struct Standardizer {

@@ -12,7 +12,6 @@ pub mod metrics;
 pub mod plots;
 pub mod recon;
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -20,77 +19,22 @@ use anyhow::{Context, Result, bail};
 use sensor_models::SensorKind;
 use serde::{Deserialize, Serialize};
 
-use crate::dataset::pairing::PairDataset;
+use crate::dataset::manifest::Split;
+use crate::dataset::pairing::{PairDataset, PerPair};
 use crate::train::checkpoint::{self, DeployedEncoder};
 use crate::train::data::{TrainData, read_normalization};
+use crate::train::diagnose::{Diagnoser, PerSensor, SensorDiagnostics};
 use crate::train::encode::{Latents, encode_dataset, load_encoders};
 use crate::train::loss::Objective;
 use crate::train::trainer::{RunDir, RunInfo, initial_model};
 use crate::train::{Backend, read_json, write_json};
-use embed::TsneConfig;
-use metrics::{ClassifierConfig, ObjectScores, Score, VAL};
+use metrics::{ObjectScores, Score, VAL};
 use recon::Reconstruction;
 
 /// `format` of `evaluation.json`.
 pub const EVAL_FORMAT: &str = "tactx-eval/1";
 
-/// The `[evaluate]` section of a preset; every field has a default.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct EvalConfig {
-    /// The linear probe and object classifiers.
-    #[serde(default)]
-    pub classifier: ClassifierConfig,
-    /// t-SNE of the validation latents.
-    #[serde(default)]
-    pub tsne: TsneConfig,
-    /// Objects of the reconstruction figure (the paper's sphere, plane and circle).
-    #[serde(default = "default_recon_objects")]
-    pub recon_objects: Vec<String>,
-    /// Frames encoded per batch.
-    #[serde(default = "default_batch")]
-    pub batch: usize,
-}
-
-fn default_recon_objects() -> Vec<String> {
-    ["large_ball", "plane", "circle"].map(String::from).to_vec()
-}
-fn default_batch() -> usize {
-    256
-}
-
-impl Default for EvalConfig {
-    fn default() -> Self {
-        Self {
-            classifier: ClassifierConfig::default(),
-            tsne: TsneConfig::default(),
-            recon_objects: default_recon_objects(),
-            batch: default_batch(),
-        }
-    }
-}
-
-impl EvalConfig {
-    /// Checks the values.
-    pub fn validate(&self) -> Result<()> {
-        if self.batch == 0 {
-            bail!("field `batch`: expected at least 1");
-        }
-        if !(self.classifier.alpha >= 0.0 && self.classifier.alpha.is_finite()) {
-            bail!("field `classifier.alpha`: expected a finite value >= 0");
-        }
-        if self.classifier.max_iterations == 0 {
-            bail!("field `classifier.max_iterations`: expected at least 1");
-        }
-        if self.tsne.points < 8 || self.tsne.epochs == 0 {
-            bail!("field `tsne`: expected points >= 8 and epochs >= 1");
-        }
-        if !(self.tsne.perplexity >= 1.0 && self.tsne.theta > 0.0) {
-            bail!("field `tsne`: expected perplexity >= 1 and theta > 0");
-        }
-        Ok(())
-    }
-}
+pub use crate::config::evaluate::EvalConfig;
 
 /// A sample of cosines and its summary.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -138,7 +82,7 @@ pub struct Embedding {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ModelMetrics {
     /// Positive-pair cosine per pair dataset (`D_DE`, `D_EF`, `D_FD`), validation split.
-    pub pair_cosine: BTreeMap<String, Cosines>,
+    pub pair_cosine: PerPair<Cosines>,
     /// Linear sensor-identity probe (fitted on train, scored on val, balanced; chance 1/3).
     pub sensor_probe: Option<Score>,
     /// The same probe on the latents' directions alone (unit length): whether sensor
@@ -152,6 +96,11 @@ pub struct ModelMetrics {
     pub reconstruction: Option<Reconstruction>,
     /// Views of the validation latents.
     pub embedding: Embedding,
+    /// Per-sensor posterior diagnostics on the validation contacts of the run's pair
+    /// datasets (KL, active units, |mu|, self-reconstruction against the training mean);
+    /// absent in evaluations written before they existed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub latent: Option<PerSensor<Option<SensorDiagnostics>>>,
     /// Anything that could not be computed, and why.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub notes: Vec<String>,
@@ -206,18 +155,16 @@ pub fn model_metrics(
     cfg: &EvalConfig,
     seed: u64,
     recon: Option<Reconstruction>,
+    latent: Option<PerSensor<Option<SensorDiagnostics>>>,
 ) -> ModelMetrics {
     let mut notes = Vec::new();
-    let pair_cosine = PairDataset::ALL
-        .iter()
-        .enumerate()
-        .map(|(k, p)| {
-            (
-                p.name().to_string(),
-                Cosines::of(metrics::pair_cosines(l, k as u8, VAL)),
-            )
-        })
-        .collect();
+    let pair_cosine = PerPair::from_fn(|p| {
+        let k = PairDataset::ALL
+            .iter()
+            .position(|q| *q == p)
+            .expect("one of ALL") as u8;
+        Cosines::of(metrics::pair_cosines(l, k, VAL))
+    });
     let sensor_probe = match metrics::sensor_probe(l, cfg.classifier) {
         Ok(s) => Some(s),
         Err(e) => {
@@ -262,6 +209,7 @@ pub fn model_metrics(
         objects,
         reconstruction: recon,
         embedding,
+        latent,
         notes,
     }
 }
@@ -298,8 +246,13 @@ pub fn evaluate_run(run: &Path, cfg: &EvalConfig, opts: &EvalOptions) -> Result<
         }
     }
     let dataset_dir = opts.dataset.clone().unwrap_or_else(|| info.dataset.clone());
-    // Opened once: the encodings and the reconstruction targets read the same mapped shards.
-    let data = TrainData::open(&dataset_dir, &[], info.train.model.daimon_resolution)?;
+    // Opened once: the encodings, the reconstruction targets and the latent diagnostics (on
+    // the run's own pair datasets) read the same mapped shards.
+    let data = TrainData::open(
+        &dataset_dir,
+        &info.train.pairs,
+        info.train.model.daimon_resolution,
+    )?;
     let dataset = &data.dataset;
     if dataset.manifest.config_sha256 != info.dataset_config_sha256 {
         bail!(
@@ -328,8 +281,12 @@ pub fn evaluate_run(run: &Path, cfg: &EvalConfig, opts: &EvalOptions) -> Result<
         .collect();
     let untrained = encode_dataset(&untrained_encoders, dataset, cfg.batch, true)?;
 
-    let recon = if info.train.loss.reconstructs() {
-        let (model, _) = checkpoint::load_model(&dir.model(), Some(&config), &device)?;
+    let (model, _) = checkpoint::load_model(&dir.model(), Some(&config), &device)?;
+    let diagnoser = Diagnoser::new(&data, &norm, info.train.diagnostic_frames, cfg.batch);
+    let decode = info.train.loss.reconstructs();
+    let latent_trained = diagnoser.diagnose(&model, &data, &norm, Split::Val, decode);
+    let latent_untrained = diagnoser.diagnose(&init, &data, &norm, Split::Val, false);
+    let recon = if decode {
         Some(recon::reconstruct(
             &model,
             &data,
@@ -351,8 +308,8 @@ pub fn evaluate_run(run: &Path, cfg: &EvalConfig, opts: &EvalOptions) -> Result<
         seed: info.seed,
         dataset_config_sha256: info.dataset_config_sha256.clone(),
         config: cfg.clone(),
-        trained: model_metrics(&trained, cfg, info.seed, recon),
-        untrained: model_metrics(&untrained, cfg, info.seed, None),
+        trained: model_metrics(&trained, cfg, info.seed, recon, Some(latent_trained)),
+        untrained: model_metrics(&untrained, cfg, info.seed, None, Some(latent_untrained)),
         seconds: 0.0,
     };
     draw::run_figures(&e, &out)?;

@@ -4,7 +4,7 @@
 //! message instead of a panic.
 
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use anyhow::{Context, Result, bail};
 use burn::prelude::*;
@@ -19,27 +19,21 @@ pub const MODEL_FORMAT: &str = "tactx-model/1";
 /// `tactx.format` of a one-sensor encoder file.
 pub const ENCODER_FORMAT: &str = "tactx-encoder/1";
 
-fn tmp_path(path: &Path) -> PathBuf {
-    let mut s = path.as_os_str().to_owned();
-    s.push(".partial");
-    PathBuf::from(s)
-}
-
 fn save<M: ModuleSnapshot>(module: &M, path: &Path, metadata: &[(&str, String)]) -> Result<()> {
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("{}: cannot create", dir.display()))?;
     }
-    let tmp = tmp_path(path);
-    let mut store = SafetensorsStore::from_file(&tmp).overwrite(true);
-    for (k, v) in metadata {
-        store = store.metadata(*k, v.clone());
-    }
-    module
-        .save_into(&mut store)
-        .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", path.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("{}: cannot write", path.display()))?;
-    // The store creates its file owner-only; a model file is as readable as any other output.
+    crate::dataset::atomic::write_with(path, |tmp| {
+        let mut store = SafetensorsStore::from_file(tmp).overwrite(true);
+        for (k, v) in metadata {
+            store = store.metadata(*k, v.clone());
+        }
+        module.save_into(&mut store).map_err(|e| e.to_string())
+    })
+    .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", path.display()))?;
+    // The store may create its file owner-only; a model file is as readable as any other
+    // output.
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt;

@@ -161,6 +161,6 @@ pub fn write_latents(l: &Latents, objects: &[String], source: &str, path: &Path)
         std::fs::create_dir_all(dir)
             .with_context(|| format!("{}: cannot create", dir.display()))?;
     }
-    crate::dataset::shard::write_atomic(path, &bytes)
+    crate::dataset::atomic::write(path, &bytes)
         .with_context(|| format!("{}: cannot write", path.display()))
 }

@@ -2,7 +2,6 @@
 //! term, on burn tensors so that autodiff differentiates exactly what is written here.
 
 use burn::prelude::*;
-use serde::{Deserialize, Serialize};
 
 use super::model::Posterior;
 
@@ -13,10 +12,23 @@ pub fn l1<const D: usize>(pred: Tensor<D>, target: Tensor<D>) -> Tensor<1> {
 
 /// KL divergence of a diagonal Gaussian posterior from N(0, I), summed over the latent
 /// dimensions and averaged over the batch:
-/// `mean_n 0.5 * sum_k (mu^2 + sigma^2 - log sigma^2 - 1)`.
+/// `mean_n 0.5 * sum_k (mu^2 + sigma^2 - log sigma^2 - 1)`, in nats.
 pub fn kl_standard_normal(p: &Posterior) -> Tensor<1> {
     let per = p.mu.clone().powi_scalar(2) + p.log_var.clone().exp() - p.log_var.clone() - 1.0;
     per.sum_dim(1).mean().mul_scalar(0.5)
+}
+
+/// The KL term as the objective weighs it: [`kl_standard_normal`] for
+/// [`KlReduction::Sum`], divided by the latent dimension for [`KlReduction::Mean`].
+pub fn kl_term(p: &Posterior, reduction: KlReduction) -> Tensor<1> {
+    let kl = kl_standard_normal(p);
+    match reduction {
+        KlReduction::Sum => kl,
+        KlReduction::Mean => {
+            let d = p.mu.dims()[1];
+            kl.div_scalar(d as f64)
+        }
+    }
 }
 
 /// Rows scaled to unit L2 norm (`x / max(|x|, 1e-12)`, as torch's `F.normalize`).
@@ -58,163 +70,7 @@ pub fn pair_cosine(a: Tensor<2>, b: Tensor<2>) -> Tensor<2> {
     (l2_normalize(a) * l2_normalize(b)).sum_dim(1)
 }
 
-/// Which objective trains the model (the paper's comparison of Section 4).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Objective {
-    /// Full TactX: reconstruction + alpha(t) NT-Xent + beta(t) KL.
-    Tactx,
-    /// Reconstruction and KL only (no alignment term).
-    ReconOnly,
-    /// The NT-Xent term alone, at full weight from the first epoch (there is no reconstruction
-    /// to go first), with neither decoders nor KL.
-    ContrastiveOnly,
-    /// As TactX with NT-Xent replaced by a direct L2 pull between paired means.
-    L2Align,
-}
-
-impl Objective {
-    /// Name as written in configs and reports.
-    pub fn name(self) -> &'static str {
-        match self {
-            Objective::Tactx => "tactx",
-            Objective::ReconOnly => "recon_only",
-            Objective::ContrastiveOnly => "contrastive_only",
-            Objective::L2Align => "l2_align",
-        }
-    }
-}
-
-/// Weights and schedules of the objective (the paper's Appendix C).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct LossConfig {
-    /// Which objective.
-    #[serde(default = "default_objective")]
-    pub objective: Objective,
-    /// lambda_recon.
-    #[serde(default = "one")]
-    pub lambda_recon: f64,
-    /// beta_max of the KL warm-up.
-    #[serde(default = "beta_max")]
-    pub beta_max: f64,
-    /// Epochs over which beta rises linearly from 0 to `beta_max`.
-    #[serde(default = "thirty")]
-    pub beta_warmup_epochs: f64,
-    /// Final alignment weight.
-    #[serde(default = "one")]
-    pub alpha_max: f64,
-    /// Alignment weight at epoch 0 (the paper's "start 0").
-    #[serde(default)]
-    pub alpha_start: f64,
-    /// Epochs over which alpha rises linearly from `alpha_start` to `alpha_max` (the
-    /// reconstruction-first curriculum; the paper gives no length, 30 matches beta's); 0 gives
-    /// `alpha_max` from the start.
-    #[serde(default = "thirty")]
-    pub alpha_warmup_epochs: f64,
-    /// NT-Xent temperature tau (paper 0.01; its variant 0.03).
-    #[serde(default = "tau")]
-    pub temperature: f64,
-}
-
-fn default_objective() -> Objective {
-    Objective::Tactx
-}
-fn one() -> f64 {
-    1.0
-}
-fn beta_max() -> f64 {
-    0.1
-}
-fn thirty() -> f64 {
-    30.0
-}
-fn tau() -> f64 {
-    0.01
-}
-
-impl Default for LossConfig {
-    fn default() -> Self {
-        toml::from_str("").expect("every field has a default")
-    }
-}
-
-/// The three weights of one epoch.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Weights {
-    /// On L_recon.
-    pub recon: f64,
-    /// On L_align.
-    pub align: f64,
-    /// On L_KL.
-    pub kl: f64,
-}
-
-fn ramp(start: f64, end: f64, epochs: f64, epoch: usize) -> f64 {
-    if epochs <= 0.0 {
-        return end;
-    }
-    start + (end - start) * (epoch as f64 / epochs).min(1.0)
-}
-
-impl LossConfig {
-    /// Checks the values; the message names the field.
-    pub fn validate(&self) -> Result<(), String> {
-        let finite_nonneg = [
-            ("lambda_recon", self.lambda_recon),
-            ("beta_max", self.beta_max),
-            ("beta_warmup_epochs", self.beta_warmup_epochs),
-            ("alpha_max", self.alpha_max),
-            ("alpha_start", self.alpha_start),
-            ("alpha_warmup_epochs", self.alpha_warmup_epochs),
-        ];
-        for (name, v) in finite_nonneg {
-            if !v.is_finite() || v < 0.0 {
-                return Err(format!("`{name}` must be finite and >= 0, got {v}"));
-            }
-        }
-        if !(self.temperature.is_finite() && self.temperature > 0.0) {
-            return Err(format!(
-                "`temperature` must be > 0, got {}",
-                self.temperature
-            ));
-        }
-        Ok(())
-    }
-
-    /// lambda, alpha(t), beta(t) at `epoch` (0-based) for the chosen objective.
-    pub fn weights(&self, epoch: usize) -> Weights {
-        let alpha = ramp(
-            self.alpha_start,
-            self.alpha_max,
-            self.alpha_warmup_epochs,
-            epoch,
-        );
-        let beta = ramp(0.0, self.beta_max, self.beta_warmup_epochs, epoch);
-        match self.objective {
-            Objective::Tactx | Objective::L2Align => Weights {
-                recon: self.lambda_recon,
-                align: alpha,
-                kl: beta,
-            },
-            Objective::ReconOnly => Weights {
-                recon: self.lambda_recon,
-                align: 0.0,
-                kl: beta,
-            },
-            Objective::ContrastiveOnly => Weights {
-                recon: 0.0,
-                align: self.alpha_max,
-                kl: 0.0,
-            },
-        }
-    }
-
-    /// Whether the decoders take part (reconstruction has a weight).
-    pub fn reconstructs(&self) -> bool {
-        self.objective != Objective::ContrastiveOnly
-    }
-}
+pub use crate::config::train::{KlReduction, LossConfig, Objective, Weights};
 
 /// The terms of one pair's loss, each a scalar tensor.
 #[derive(Debug, Clone)]
@@ -225,7 +81,7 @@ pub struct PairTerms {
     pub recon_cross: Option<Tensor<1>>,
     /// NT-Xent (or the L2 pull for [`Objective::L2Align`]).
     pub align: Tensor<1>,
-    /// KL_i + KL_j.
+    /// KL_i + KL_j, reduced over the latent as [`LossConfig::kl_reduction`] says.
     pub kl: Tensor<1>,
     /// Mean cosine of the paired posterior means (a metric, not a loss).
     pub cosine: Tensor<1>,
@@ -284,6 +140,13 @@ mod tests {
         let row1 = 0.5 * (1.0 + 1.0 - 0.0 - 1.0) + 0.5 * (0.0 + 2.0 - 2f64.ln() - 1.0);
         let want = (row1 + 0.0) / 2.0;
         assert!((val(kl_standard_normal(&p)) - want).abs() < 1e-6);
+        // The same posterior under each reduction: the sum, and the sum over d = 2 dims / 2.
+        assert!((val(kl_term(&p, KlReduction::Sum)) - want).abs() < 1e-6);
+        assert!((val(kl_term(&p, KlReduction::Mean)) - want / 2.0).abs() < 1e-6);
+        let cfg: LossConfig = toml::from_str("kl_reduction = \"mean\"").unwrap();
+        assert_eq!(cfg.kl_reduction, KlReduction::Mean);
+        assert_eq!(LossConfig::default().kl_reduction, KlReduction::Sum);
+        assert!(toml::from_str::<LossConfig>("kl_reduction = \"max\"").is_err());
     }
 
     #[test]
@@ -344,6 +207,10 @@ mod tests {
         assert_eq!((w0.recon, w0.align, w0.kl), (1.0, 0.0, 0.0));
         assert!((w15.kl - 0.05).abs() < 1e-12 && (w15.align - 0.5).abs() < 1e-12);
         assert!((w40.kl - 0.1).abs() < 1e-12 && (w40.align - 1.0).abs() < 1e-12);
+        // Within an epoch the ramp is linear in the fraction of the epoch done.
+        let w = c.weights_at(7.5);
+        assert!((w.kl - 0.025).abs() < 1e-12 && (w.align - 0.25).abs() < 1e-12);
+        assert_eq!(c.weights_at(15.0), w15);
         let r = LossConfig {
             objective: Objective::ReconOnly,
             ..c.clone()

@@ -15,106 +15,12 @@ use burn::tensor::activation::relu;
 use sensor_models::SensorKind;
 use sensor_models::observation::{EFLESH_CHANNELS, FLEXITAC_COLS, FLEXITAC_ROWS};
 
-/// Shapes of every network. The defaults are the paper's architecture exactly; smaller
-/// presets keep the structure and shrink the knobs named here.
-///
-/// A plain serde struct that implements burn's [`burn::config::Config`] (JSON save/load)
-/// rather than `#[derive(Config)]`: the derive's deserializer neither fills a default for a
-/// field a TOML preset leaves out nor rejects a misspelled one, and presets need both.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ModelConfig {
-    /// Shared latent dimension d (paper: 16).
-    pub latent_dim: usize,
-    /// Width of every backbone's output feature and of the projection head's hidden layer
-    /// (paper: 512).
-    pub feature_dim: usize,
-    /// Side of the Daimon input (px): the 224 x 224 frames are area-averaged by an integer
-    /// factor to this size (paper: 224, none).
-    pub daimon_resolution: usize,
-    /// Daimon ResNet stem channels (ResNet-18: 64).
-    pub daimon_stem: usize,
-    /// Daimon ResNet stage widths (ResNet-18: 64, 128, 256, 512); a last width other than
-    /// `feature_dim` is followed by a linear map to it.
-    pub daimon_widths: Vec<usize>,
-    /// Basic blocks per stage (ResNet-18: 2 each).
-    pub daimon_blocks: Vec<usize>,
-    /// Channels of the Daimon decoder's transposed-convolution stages, each doubling the
-    /// resolution; the first stage starts at `daimon_resolution / 2^len` (paper preset: 7).
-    pub daimon_decoder: Vec<usize>,
-    /// eFlesh MLP hidden widths (paper: 64, 128, 256), then `feature_dim`.
-    pub eflesh_hidden: Vec<usize>,
-    /// FlexiTac residual CNN stage widths; stages after the first halve the resolution.
-    pub flexitac_widths: Vec<usize>,
-}
+pub use crate::config::train::ModelConfig;
 
-impl Default for ModelConfig {
-    fn default() -> Self {
-        Self {
-            latent_dim: 16,
-            feature_dim: 512,
-            daimon_resolution: 224,
-            daimon_stem: 64,
-            daimon_widths: vec![64, 128, 256, 512],
-            daimon_blocks: vec![2, 2, 2, 2],
-            daimon_decoder: vec![256, 128, 64, 32, 16],
-            eflesh_hidden: vec![64, 128, 256],
-            flexitac_widths: vec![32, 64, 128],
-        }
-    }
-}
-
+// burn's JSON save/load of a config, for the one struct the presets define.
 impl burn::config::Config for ModelConfig {}
 
 impl ModelConfig {
-    /// Checks the shapes; the message names the field.
-    pub fn validate(&self) -> Result<(), String> {
-        let nonzero = |name: &str, v: &[usize]| {
-            if v.is_empty() || v.contains(&0) {
-                Err(format!(
-                    "`{name}` must be a non-empty list of positive sizes"
-                ))
-            } else {
-                Ok(())
-            }
-        };
-        if self.latent_dim == 0 || self.feature_dim == 0 || self.daimon_stem == 0 {
-            return Err("`latent_dim`, `feature_dim` and `daimon_stem` must be positive".into());
-        }
-        nonzero("daimon_widths", &self.daimon_widths)?;
-        nonzero("daimon_blocks", &self.daimon_blocks)?;
-        nonzero("daimon_decoder", &self.daimon_decoder)?;
-        nonzero("eflesh_hidden", &self.eflesh_hidden)?;
-        nonzero("flexitac_widths", &self.flexitac_widths)?;
-        if self.daimon_widths.len() != self.daimon_blocks.len() {
-            return Err("`daimon_widths` and `daimon_blocks` must have the same length".into());
-        }
-        let r = self.daimon_resolution;
-        if r == 0 || !sensor_models::observation::DAIMON_SIZE.is_multiple_of(r) {
-            return Err(format!(
-                "`daimon_resolution` must divide {}, got {r}",
-                sensor_models::observation::DAIMON_SIZE
-            ));
-        }
-        let up = 1usize << self.daimon_decoder.len();
-        if !r.is_multiple_of(up) {
-            return Err(format!(
-                "`daimon_resolution` {r} must be divisible by 2^{} (one doubling per \
-                 `daimon_decoder` stage)",
-                self.daimon_decoder.len()
-            ));
-        }
-        let stages = self.flexitac_widths.len() - 1;
-        if !FLEXITAC_ROWS.is_multiple_of(1 << stages) || !FLEXITAC_COLS.is_multiple_of(1 << stages)
-        {
-            return Err(format!(
-                "`flexitac_widths` has {stages} down-sampling stages; the {FLEXITAC_ROWS} x \
-                 {FLEXITAC_COLS} grid allows at most 2"
-            ));
-        }
-        Ok(())
-    }
-
     /// Shape of one input (and reconstruction) of `kind`, without the batch axis.
     pub fn input_shape(&self, kind: SensorKind) -> Vec<usize> {
         match kind {

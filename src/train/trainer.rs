@@ -14,6 +14,7 @@
 //! (seed, epoch, step), so an epoch boundary is a complete state: model, Adam moments, epoch
 //! number.
 
+use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -32,6 +33,7 @@ use serde::{Deserialize, Serialize};
 
 use super::checkpoint;
 use super::data::{FrameRef, Normalization, TrainData, read_normalization};
+use super::diagnose::{self, Diagnoser, LatentDiagnostics};
 use super::loss::{self, LossConfig, Objective, PairTerms, Weights};
 use super::model::{Posterior, TactxModel};
 use super::{Backend, TrainConfig, read_json, write_json};
@@ -121,12 +123,13 @@ pub struct TermMeans {
 pub struct EpochMetrics {
     /// 0-based epoch.
     pub epoch: usize,
-    /// The weights of this epoch.
+    /// The weights of this epoch's last step (the warm-ups advance every step), at which
+    /// the validation terms are weighed.
     pub weights: Weights,
-    /// Training terms per pair dataset (`D_DE`, ...).
-    pub train: std::collections::BTreeMap<String, TermMeans>,
+    /// Training terms per selected pair dataset (as JSON, keyed `D_DE`, ...).
+    pub train: BTreeMap<PairDataset, TermMeans>,
     /// Validation terms per pair dataset, with z = mu (the inference latent).
-    pub val: std::collections::BTreeMap<String, TermMeans>,
+    pub val: BTreeMap<PairDataset, TermMeans>,
     /// Sum of the training totals over pair datasets (the optimized objective).
     pub train_total: f64,
     /// Sum of the validation totals.
@@ -135,6 +138,11 @@ pub struct EpochMetrics {
     pub steps: usize,
     /// Wall time of the epoch (s).
     pub seconds: f64,
+    /// Whether the latent carries the contact: per-sensor KL, active units, |mu| and
+    /// self-reconstruction against the training-mean predictor (absent in runs written
+    /// before these diagnostics existed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub latent: Option<LatentDiagnostics>,
 }
 
 /// Options of one `tactx train` run.
@@ -237,7 +245,7 @@ pub fn pair_terms(
         Objective::L2Align => loss::l2_align(pi.mu.clone(), pj.mu.clone()),
         _ => loss::nt_xent(pi.mu.clone(), pj.mu.clone(), loss.temperature),
     };
-    let kl = loss::kl_standard_normal(&pi) + loss::kl_standard_normal(&pj);
+    let kl = loss::kl_term(&pi, loss.kl_reduction) + loss::kl_term(&pj, loss.kl_reduction);
     let cosine = loss::pair_cosine(pi.mu, pj.mu).mean().detach();
     PairTerms {
         recon_self,
@@ -345,9 +353,9 @@ pub fn validate(
     w: Weights,
     b: usize,
     split: Split,
-) -> std::collections::BTreeMap<String, TermMeans> {
+) -> BTreeMap<PairDataset, TermMeans> {
     let device = &model.devices()[0];
-    let mut out = std::collections::BTreeMap::new();
+    let mut out = BTreeMap::new();
     for p in &data.pairs {
         let frames = p.split(split);
         let mut acc = Acc::default();
@@ -359,7 +367,7 @@ pub fn validate(
             let t = pair_terms(model, p.pair, x, None, loss);
             acc.add(&t, w, chunk.len() as f64);
         }
-        out.insert(p.pair.name().to_string(), acc.means());
+        out.insert(p.pair, acc.means());
     }
     out
 }
@@ -499,6 +507,7 @@ pub fn train(
         n
     };
 
+    let diagnoser = Diagnoser::new(&data, &norm, cfg.diagnostic_frames, cfg.batch_size);
     let mut optim = optimizer(cfg);
     let mut model = initial_model(cfg, seed, &ad);
     let mut history: Vec<EpochMetrics> = Vec::new();
@@ -529,7 +538,7 @@ pub fn train(
             text.push_str(&serde_json::to_string(m)?);
             text.push('\n');
         }
-        crate::dataset::shard::write_atomic(&run.metrics(), text.as_bytes())?;
+        crate::dataset::atomic::write(&run.metrics(), text.as_bytes())?;
     }
 
     let b = cfg.batch_size;
@@ -564,7 +573,12 @@ pub fn train(
     for epoch in start..end {
         let t0 = Instant::now();
         bar.set_message(format!("{}/{}", epoch + 1, cfg.epochs));
-        let w = cfg.loss.weights(epoch);
+        // The warm-ups advance every step: step k of epoch e trains at e + k / steps epochs.
+        let weights_of = |step: usize| {
+            cfg.loss
+                .weights_at(epoch as f64 + step as f64 / steps as f64)
+        };
+        let w = weights_of(steps - 1);
         let plans: Vec<Vec<Vec<FrameRef>>> = data
             .pairs
             .iter()
@@ -590,20 +604,27 @@ pub fn train(
                 })
                 .collect();
             let terms;
+            let ws = weights_of(step);
             (model, terms) =
-                train_step(model, &mut optim, cfg.learning_rate, &cfg.loss, w, batches);
+                train_step(model, &mut optim, cfg.learning_rate, &cfg.loss, ws, batches);
             for (k, t) in terms.iter().enumerate() {
-                accs[k].add(t, w, 1.0);
+                accs[k].add(t, ws, 1.0);
             }
             bar.inc(1);
         }
-        let train: std::collections::BTreeMap<String, TermMeans> = data
+        let train: BTreeMap<PairDataset, TermMeans> = data
             .pairs
             .iter()
             .zip(&accs)
-            .map(|(p, a)| (p.pair.name().to_string(), a.means()))
+            .map(|(p, a)| (p.pair, a.means()))
             .collect();
-        let val = validate(&model.valid(), &data, &norm, &cfg.loss, w, b, Split::Val);
+        let inference = model.valid();
+        let val = validate(&inference, &data, &norm, &cfg.loss, w, b, Split::Val);
+        let decode = cfg.loss.reconstructs();
+        let latent = LatentDiagnostics {
+            train: diagnoser.diagnose(&inference, &data, &norm, Split::Train, decode),
+            val: diagnoser.diagnose(&inference, &data, &norm, Split::Val, decode),
+        };
         let m = EpochMetrics {
             epoch,
             weights: w,
@@ -613,6 +634,7 @@ pub fn train(
             val,
             steps,
             seconds: t0.elapsed().as_secs_f64(),
+            latent: Some(latent),
         };
         writeln!(metrics_file, "{}", serde_json::to_string(&m)?)?;
         metrics_file.flush()?;
@@ -668,6 +690,12 @@ pub fn epoch_line(m: &EpochMetrics) -> String {
             s.push_str(&format!("\n  {name} val:   {}", fmt(v)));
         }
     }
+    if let Some(l) = &m.latent {
+        for line in diagnose::lines(l) {
+            s.push('\n');
+            s.push_str(&line);
+        }
+    }
     s
 }
 
@@ -701,6 +729,30 @@ pub fn record_losses(history: &[EpochMetrics], path: &Path) -> Result<()> {
                 }
             }
         }
+        if let Some(l) = &m.latent {
+            for (split, per) in [("train", &l.train), ("val", &l.val)] {
+                for (kind, d) in per.iter() {
+                    let Some(d) = d else { continue };
+                    let base = format!("latent/{split}/{}", kind.name());
+                    let mut values = vec![
+                        ("kl", d.kl),
+                        ("active_units", d.active_units as f64),
+                        ("mu_norm", d.mu_norm),
+                        ("sigma2", d.sigma2),
+                        ("recon_mean_predictor", d.recon_mean_predictor),
+                    ];
+                    if let Some(r) = d.recon_self {
+                        values.push(("recon_self", r));
+                    }
+                    for (name, v) in values {
+                        rec.log(format!("{base}/{name}"), &rerun::Scalars::single(v))?;
+                    }
+                    for (k, v) in d.kl_per_dim.iter().enumerate() {
+                        rec.log(format!("{base}/kl_dim/{k:02}"), &rerun::Scalars::single(*v))?;
+                    }
+                }
+            }
+        }
     }
-    crate::recording::finish(rec, &tmp, path)
+    crate::recording::finish(rec, tmp, path)
 }

@@ -79,7 +79,7 @@ impl Manifest {
     pub fn write(&self, dir: &Path) -> Result<(), DatasetError> {
         let path = dir.join("manifest.json");
         let text = serde_json::to_string(self).expect("a manifest serializes");
-        super::shard::write_atomic(&path, text.as_bytes()).map_err(|e| DatasetError::Output {
+        crate::atomic::write(&path, text.as_bytes()).map_err(|e| DatasetError::Output {
             path,
             what: format!("cannot write: {e}"),
         })

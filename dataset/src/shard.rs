@@ -43,7 +43,7 @@ fn f64_bytes<'a>(v: impl IntoIterator<Item = &'a f64>) -> Vec<u8> {
     v.into_iter().flat_map(|x| x.to_le_bytes()).collect()
 }
 
-pub(crate) fn f32_bytes<'a>(v: impl IntoIterator<Item = &'a f32>) -> Vec<u8> {
+pub fn f32_bytes<'a>(v: impl IntoIterator<Item = &'a f32>) -> Vec<u8> {
     v.into_iter().flat_map(|x| x.to_le_bytes()).collect()
 }
 
@@ -157,10 +157,10 @@ pub fn serialize(d: &ShardData) -> Result<Vec<u8>, safetensors::SafeTensorError>
 }
 
 /// One tensor of a safetensors file: name, dtype, shape, little-endian bytes.
-pub(crate) type Column = (String, Dtype, Vec<usize>, Vec<u8>);
+pub type Column = (String, Dtype, Vec<usize>, Vec<u8>);
 
 /// Serializes tensors given as [`Column`]s, with `meta` as the file's metadata.
-pub(crate) fn serialize_columns(
+pub fn serialize_columns(
     cols: &[Column],
     meta: HashMap<String, String>,
 ) -> Result<Vec<u8>, safetensors::SafeTensorError> {
@@ -180,15 +180,8 @@ pub fn write_shard(path: &Path, d: &ShardData) -> Result<u64, DatasetError> {
         what,
     };
     let bytes = serialize(d).map_err(|e| out(format!("cannot serialize: {e}")))?;
-    write_atomic(path, &bytes).map_err(|e| out(format!("cannot write: {e}")))?;
+    crate::atomic::write(path, &bytes).map_err(|e| out(format!("cannot write: {e}")))?;
     Ok(bytes.len() as u64)
-}
-
-/// Writes `bytes` to `path` atomically (a temporary name, then a rename).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let tmp = path.with_extension("partial");
-    std::fs::write(&tmp, bytes)?;
-    std::fs::rename(&tmp, path)
 }
 
 /// A memory-mapped shard.

@@ -6,6 +6,8 @@
 //! the TactX frame stream, on a local socket), so tools written for the devices read
 //! simulated data unchanged.
 
+pub mod stream;
+
 use anyhow::{Result, bail};
 use hardware::driver::EFleshMode;
 use hardware::eflesh;
@@ -79,9 +81,7 @@ pub fn episode_observations(
         bail!("finger {finger}: expected 0 (left) or 1 (right)");
     }
     let traj = sim.simulate(indentor, &exp.protocol, exp.seed, episode)?;
-    let mut rng = ChaCha8Rng::seed_from_u64(splitmix64(
-        sim::episode_seed(exp.seed, episode) ^ (finger as u64 + 1),
-    ));
+    let mut rng = ChaCha8Rng::seed_from_u64(sim::finger_noise_seed(exp.seed, episode, finger));
     let model = sensors.get(kind);
     Ok(traj
         .frames

@@ -22,6 +22,79 @@ pub enum PairDataset {
     Fd,
 }
 
+/// One value per pair dataset, indexed by [`PairDataset`] (as JSON, an object keyed by the
+/// paper's names `D_DE`, `D_EF`, `D_FD`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct PerPair<T> {
+    /// D_DE.
+    #[serde(rename = "D_DE")]
+    pub de: T,
+    /// D_EF.
+    #[serde(rename = "D_EF")]
+    pub ef: T,
+    /// D_FD.
+    #[serde(rename = "D_FD")]
+    pub fd: T,
+}
+
+impl<T> PerPair<T> {
+    /// Builds each value from its pair dataset.
+    pub fn from_fn(mut f: impl FnMut(PairDataset) -> T) -> Self {
+        Self {
+            de: f(PairDataset::De),
+            ef: f(PairDataset::Ef),
+            fd: f(PairDataset::Fd),
+        }
+    }
+
+    /// The pair datasets with their values, in the paper's order.
+    pub fn iter(&self) -> impl Iterator<Item = (PairDataset, &T)> {
+        [
+            (PairDataset::De, &self.de),
+            (PairDataset::Ef, &self.ef),
+            (PairDataset::Fd, &self.fd),
+        ]
+        .into_iter()
+    }
+
+    /// Each value mapped.
+    pub fn map<U>(&self, mut f: impl FnMut(&T) -> U) -> PerPair<U> {
+        PerPair {
+            de: f(&self.de),
+            ef: f(&self.ef),
+            fd: f(&self.fd),
+        }
+    }
+}
+
+impl<T> std::ops::Index<PairDataset> for PerPair<T> {
+    type Output = T;
+    fn index(&self, p: PairDataset) -> &T {
+        match p {
+            PairDataset::De => &self.de,
+            PairDataset::Ef => &self.ef,
+            PairDataset::Fd => &self.fd,
+        }
+    }
+}
+
+impl std::str::FromStr for PairDataset {
+    type Err = String;
+    /// The paper's name (`D_DE`, `D_EF`, `D_FD`).
+    fn from_str(s: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|p| p.name() == s.trim())
+            .ok_or_else(|| format!("unknown pair dataset `{s}`: expected D_DE, D_EF or D_FD"))
+    }
+}
+
+impl std::fmt::Display for PairDataset {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 impl PairDataset {
     /// All three, in the paper's order.
     pub const ALL: [PairDataset; 3] = [PairDataset::De, PairDataset::Ef, PairDataset::Fd];

@@ -1,0 +1,97 @@
+//! Experiment presets (`experiments/*.toml`): one file fixes everything a run depends on.
+//!
+//! Every section is a struct of this module, which depends on nothing else in the
+//! crate; each stage takes its own section.
+
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+use serde::{Deserialize, Serialize};
+use sim::ProtocolConfig;
+
+pub mod dataset;
+pub mod evaluate;
+pub mod reproduce;
+pub mod train;
+
+pub use dataset::DatasetConfig;
+pub use evaluate::EvalConfig;
+pub use reproduce::ReproduceConfig;
+pub use train::TrainConfig;
+
+/// An experiment preset.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Experiment {
+    /// Seed of every random draw of the run (trajectories and sensor noise).
+    pub seed: u64,
+    /// The grasp protocol and its randomization (fields of `sim::ProtocolConfig`; each has a
+    /// default).
+    #[serde(default)]
+    pub protocol: ProtocolConfig,
+    /// The grasp survey: how many trajectories per indentor and mounting configuration.
+    pub grasp: GraspSurvey,
+    /// The paired dataset (`tactx generate`).
+    #[serde(default)]
+    pub dataset: Option<DatasetConfig>,
+    /// TactX training (`tactx train`).
+    #[serde(default)]
+    pub train: Option<TrainConfig>,
+    /// Representation evaluation (`tactx evaluate`, `tactx reproduce`); defaults when absent.
+    #[serde(default)]
+    pub evaluate: Option<EvalConfig>,
+    /// The representation study (`tactx reproduce`); defaults when absent.
+    #[serde(default)]
+    pub reproduce: Option<ReproduceConfig>,
+}
+
+/// The extent of the grasp survey.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GraspSurvey {
+    /// Trajectories per (indentor, mounting configuration).
+    pub episodes_per_indentor: usize,
+    /// Indentors to use (empty: the whole catalogue).
+    #[serde(default)]
+    pub indentors: Vec<String>,
+}
+
+impl Experiment {
+    /// Loads and checks a preset; errors name the file and the field.
+    pub fn load(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("{}: cannot read", path.display()))?;
+        let exp: Self = toml::from_str(&text).map_err(|e| {
+            let msg = e
+                .to_string()
+                .lines()
+                .filter(|l| !l.trim().is_empty() && !l.contains('|'))
+                .collect::<Vec<_>>()
+                .join(": ");
+            anyhow::anyhow!("{}: {msg}", path.display())
+        })?;
+        exp.protocol
+            .validate()
+            .with_context(|| format!("{}: [protocol]", path.display()))?;
+        if exp.grasp.episodes_per_indentor == 0 || exp.grasp.episodes_per_indentor > 100_000 {
+            bail!(
+                "{}: field `grasp.episodes_per_indentor`: expected 1 to 100000, got {}",
+                path.display(),
+                exp.grasp.episodes_per_indentor
+            );
+        }
+        if let Some(d) = &exp.dataset {
+            d.validate()
+                .with_context(|| format!("{}: [dataset]", path.display()))?;
+        }
+        if let Some(t) = &exp.train {
+            t.validate()
+                .with_context(|| format!("{}: [train]", path.display()))?;
+        }
+        if let Some(e) = &exp.evaluate {
+            e.validate()
+                .with_context(|| format!("{}: [evaluate]", path.display()))?;
+        }
+        Ok(exp)
+    }
+}
