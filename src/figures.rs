@@ -11,21 +11,14 @@ use sensor_models::{DaimonObservation, EFleshObservation, FlexiTacObservation};
 
 const BACKGROUND: Rgb<u8> = Rgb([24, 24, 28]);
 
-/// Black-red-yellow-white ramp for `t` in [0, 1].
+/// [`sensor_models::colormap::heat`] as an image pixel.
 pub fn heat(t: f64) -> Rgb<u8> {
-    let u = |v: f64| (v.clamp(0.0, 1.0) * 255.0).round() as u8;
-    Rgb([u(3.0 * t), u(3.0 * t - 1.0), u(3.0 * t - 2.0)])
+    Rgb(sensor_models::colormap::heat(t))
 }
 
-/// Blue-white-red ramp for `t` in [-1, 1].
+/// [`sensor_models::colormap::diverging`] as an image pixel.
 pub fn diverging(t: f64) -> Rgb<u8> {
-    let t = t.clamp(-1.0, 1.0);
-    let u = |v: f64| (v.clamp(0.0, 1.0) * 255.0).round() as u8;
-    if t >= 0.0 {
-        Rgb([255, u(1.0 - t), u(1.0 - t)])
-    } else {
-        Rgb([u(1.0 + t), u(1.0 + t), 255])
-    }
+    Rgb(sensor_models::colormap::diverging(t))
 }
 
 fn max_abs(v: &[f32]) -> f64 {

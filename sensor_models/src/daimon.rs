@@ -423,11 +423,7 @@ pub fn composite(obs: &DaimonObservation, params: &DaimonParams) -> Vec<u8> {
             let (d, sx, sy) = (sample(0, u, v), sample(1, u, v), sample(2, u, v));
             // Depth: a black-red-yellow-white heat ramp.
             let t = d / depth_fs;
-            put(
-                px,
-                py,
-                [unit(3.0 * t), unit(3.0 * t - 1.0), unit(3.0 * t - 2.0)],
-            );
+            put(px, py, crate::colormap::heat(t));
             // Deformation magnitude, grey.
             let m = (d * d + sx * sx + sy * sy).sqrt() / depth_fs;
             let g = unit(m);

@@ -12,6 +12,7 @@
 
 #![warn(missing_docs)]
 
+pub mod colormap;
 pub mod contact;
 pub mod daimon;
 pub mod eflesh;

@@ -28,13 +28,15 @@ pub fn run_figures(e: &RunEvaluation, out: &Path) -> Result<()> {
         .collect();
     plots::distributions(
         &out.join("cosines.png"),
-        &format!("Positive-pair cosine, validation ({})", e.objective.name()),
-        "cosine similarity",
-        &groups,
-        &variants,
-        &samples,
-        (-1.0, 1.0),
-        40,
+        &plots::Distributions {
+            title: &format!("Positive-pair cosine, validation ({})", e.objective.name()),
+            x_label: "cosine similarity",
+            groups: &groups,
+            variants: &variants,
+            samples: &samples,
+            x_range: (-1.0, 1.0),
+            bins: 40,
+        },
     )?;
     tsne_figure(
         &out.join("tsne.png"),

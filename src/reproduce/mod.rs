@@ -1,0 +1,387 @@
+//! `tactx reproduce`: the paper's representation study (Sections 4.1 to 4.3) from one preset:
+//! generate the paired dataset, train the objective variants on all three pair datasets and
+//! on D_DE + D_EF alone (the transitive test), evaluate every run, and write a report that
+//! sets our numbers beside the paper's.
+//!
+//! Layout of the output folder:
+//! - `dataset/`: the paired dataset (`tactx generate`);
+//! - `runs/seed-S/<variant>/` and `runs/seed-S/transitive-<variant>/`: training runs, each
+//!   with its `eval/evaluation.json`;
+//! - `report.json`, `report.md`, `figures/*.png`, `report.rrd`.
+//!
+//! Every stage is resumable. The dataset keeps its finished shards and writes its manifest
+//! last; a run continues from its last checkpoint and is finished once its encoders exist;
+//! an evaluation is finished once its `evaluation.json` (written last) exists with the same
+//! settings. A rerun skips what is finished and restarts an interrupted stage from its last
+//! durable state. The report is rebuilt every time from the evaluations.
+
+mod figures;
+mod paper;
+mod report;
+mod stats;
+
+pub use crate::config::reproduce::ReproduceConfig;
+pub use paper::{Check, PaperValues, checks, paper_values};
+pub use report::{REPORT_FORMAT, Report, VariantReport, markdown};
+pub use stats::{Headline, Stat, Summary, fmt, pct};
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+use crate::assets::AssetPaths;
+use crate::dataset::pairing::PairDataset;
+use crate::eval::{self, EvalOptions, RunEvaluation};
+use crate::experiment::Experiment;
+use crate::train::loss::Objective;
+use crate::train::trainer::{RunDir, TrainOptions};
+use crate::train::{Backend, write_json};
+
+use figures::write_figures;
+use stats::*;
+
+/// Options of [`reproduce`].
+#[derive(Debug, Clone)]
+pub struct ReproduceOptions {
+    /// Asset folder (gripper, indentors, sensors).
+    pub assets: AssetPaths,
+    /// Training backend.
+    pub backend: Backend,
+    /// Progress bars and per-stage lines on the terminal.
+    pub progress: bool,
+    /// Seeds overriding `reproduce.seeds`.
+    pub seeds: Option<Vec<u64>>,
+}
+
+/// Wall time of one stage.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StageTime {
+    /// `generate`, `train <run>`, `evaluate <run>` or `report`.
+    pub stage: String,
+    /// Seconds it took this invocation (0 when skipped).
+    pub seconds: f64,
+    /// Whether this invocation found it already finished.
+    pub skipped: bool,
+    /// Seconds it took when it last ran, in this or an earlier invocation (`stages.json`).
+    pub last_run_seconds: Option<f64>,
+}
+
+/// The stages of one invocation, with the wall time of each stage's last run kept in
+/// `OUT/stages.json` (rewritten after every stage, so an interruption keeps what ran).
+struct Stages {
+    path: PathBuf,
+    last: BTreeMap<String, f64>,
+    list: Vec<StageTime>,
+}
+
+impl Stages {
+    fn open(out: &Path) -> Self {
+        let path = out.join("stages.json");
+        let last = crate::train::read_json(&path).unwrap_or_default();
+        Self {
+            path,
+            last,
+            list: Vec::new(),
+        }
+    }
+
+    fn record(&mut self, stage: String, seconds: f64, skipped: bool) -> Result<()> {
+        if !skipped {
+            self.last.insert(stage.clone(), seconds);
+            write_json(&self.path, &self.last)?;
+        }
+        self.list.push(StageTime {
+            last_run_seconds: self.last.get(&stage).copied(),
+            stage,
+            seconds,
+            skipped,
+        });
+        Ok(())
+    }
+}
+
+fn sha256_hex(bytes: &[u8]) -> String {
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+fn run_dir(out: &Path, seed: u64, o: Objective, transitive: bool) -> PathBuf {
+    let name = if transitive {
+        format!("transitive-{}", o.name())
+    } else {
+        o.name().to_string()
+    };
+    out.join("runs").join(format!("seed-{seed}")).join(name)
+}
+
+fn finished_training(run: &Path) -> bool {
+    let dir = RunDir(run.to_path_buf());
+    dir.model().exists()
+        && sensor_models::SensorKind::ALL
+            .iter()
+            .all(|k| dir.encoder(*k).exists())
+}
+
+/// The seeds a config asks for.
+pub fn seeds_of(exp: &Experiment) -> Vec<u64> {
+    let r = exp.reproduce.clone().unwrap_or_default();
+    if !r.seeds.is_empty() {
+        return r.seeds;
+    }
+    vec![exp.train.as_ref().and_then(|t| t.seed).unwrap_or(exp.seed)]
+}
+
+/// Runs every stage into `out` (see the module documentation) and returns the report.
+pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<Report> {
+    let exp = Experiment::load(preset)?;
+    let text =
+        std::fs::read(preset).with_context(|| format!("{}: cannot read", preset.display()))?;
+    let Some(train_cfg) = exp.train.clone() else {
+        bail!("{}: section [train] is missing", preset.display());
+    };
+    if exp.dataset.is_none() {
+        bail!("{}: section [dataset] is missing", preset.display());
+    }
+    let rcfg = exp.reproduce.clone().unwrap_or_default();
+    if rcfg.variants.is_empty() {
+        bail!(
+            "{}: field `reproduce.variants`: expected at least one objective variant",
+            preset.display()
+        );
+    }
+    let ecfg = exp.evaluate.clone().unwrap_or_default();
+    let seeds = opts.seeds.clone().unwrap_or_else(|| seeds_of(&exp));
+    if seeds.is_empty() {
+        bail!("no training seed given");
+    }
+    let say = |s: String| {
+        if opts.progress {
+            println!("{s}");
+        }
+    };
+    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
+    let mut stages = Stages::open(out);
+
+    // 1. The dataset.
+    let data_dir = out.join("dataset");
+    let t = Instant::now();
+    if data_dir.join("manifest.json").exists() {
+        let ds = crate::dataset::manifest::Dataset::open(&data_dir)?;
+        if ds.manifest.config_sha256 != sha256_hex(&text) {
+            bail!(
+                "{}: holds a dataset of another preset than {}; choose another --out",
+                data_dir.display(),
+                preset.display()
+            );
+        }
+        stages.record("generate".into(), 0.0, true)?;
+        say(format!("generate: {} already finished", data_dir.display()));
+    } else {
+        let sim = sim::Simulator::load(&opts.assets.gripper(), &opts.assets.indentors())?;
+        let sensors = crate::sensors::SensorSet::load(&opts.assets.sensors())?;
+        let bar = if opts.progress {
+            indicatif::ProgressBar::new(0).with_style(indicatif::ProgressStyle::with_template(
+                "{spinner} generate {pos}/{len} [{elapsed_precise}] {wide_bar} eta {eta}",
+            )?)
+        } else {
+            indicatif::ProgressBar::hidden()
+        };
+        let text_str = String::from_utf8(text.clone())
+            .with_context(|| format!("{}: not UTF-8", preset.display()))?;
+        let m =
+            crate::dataset::generate::generate(&sim, &sensors, &exp, &text_str, &data_dir, &bar)?;
+        bar.finish_and_clear();
+        if opts.progress {
+            print!("{}", crate::dataset::generate::summary(&m));
+        }
+        stages.record("generate".into(), t.elapsed().as_secs_f64(), false)?;
+        say(format!("generate: {:.1} s", t.elapsed().as_secs_f64()));
+    }
+
+    // 2. Training runs, then 3. their evaluations.
+    let mut jobs: Vec<(u64, Objective, bool)> = Vec::new();
+    for &seed in &seeds {
+        for &o in &rcfg.variants {
+            jobs.push((seed, o, false));
+        }
+        for &o in &rcfg.transitive_variants {
+            jobs.push((seed, o, true));
+        }
+    }
+    for &(seed, o, transitive) in &jobs {
+        let run = run_dir(out, seed, o, transitive);
+        let label = run.strip_prefix(out).unwrap_or(&run).display().to_string();
+        let t = Instant::now();
+        if finished_training(&run) {
+            stages.record(format!("train {label}"), 0.0, true)?;
+            say(format!("train {label}: already finished"));
+        } else {
+            let mut cfg = train_cfg.clone();
+            cfg.loss.objective = o;
+            cfg.pairs = if transitive {
+                vec![PairDataset::De, PairDataset::Ef]
+            } else {
+                PairDataset::ALL.to_vec()
+            };
+            cfg.validate()?;
+            // An evaluation of an earlier state of this run no longer holds.
+            let stale = eval::eval_dir(&run).join("evaluation.json");
+            if stale.exists() {
+                std::fs::remove_file(&stale)
+                    .with_context(|| format!("{}: cannot remove", stale.display()))?;
+            }
+            say(format!("train {label}"));
+            let s = crate::train::trainer::train(
+                &cfg,
+                seed,
+                &data_dir,
+                &run,
+                &TrainOptions {
+                    resume: true,
+                    stop_after: None,
+                    backend: opts.backend,
+                    progress: opts.progress,
+                },
+            )?;
+            if !s.finished {
+                bail!("{}: training stopped before its last epoch", run.display());
+            }
+            stages.record(format!("train {label}"), t.elapsed().as_secs_f64(), false)?;
+            say(format!("train {label}: {:.1} s", t.elapsed().as_secs_f64()));
+        }
+    }
+    let mut evals: BTreeMap<(u64, Objective, bool), RunEvaluation> = BTreeMap::new();
+    for &(seed, o, transitive) in &jobs {
+        let run = run_dir(out, seed, o, transitive);
+        let label = run.strip_prefix(out).unwrap_or(&run).display().to_string();
+        let path = eval::eval_dir(&run).join("evaluation.json");
+        let t = Instant::now();
+        let done = path
+            .exists()
+            .then(|| eval::read_evaluation(&path).ok())
+            .flatten()
+            .filter(|e| e.config == ecfg);
+        let e = match done {
+            Some(e) => {
+                stages.record(format!("evaluate {label}"), 0.0, true)?;
+                say(format!("evaluate {label}: already finished"));
+                e
+            }
+            None => {
+                let e = eval::evaluate_run(
+                    &run,
+                    &ecfg,
+                    &EvalOptions {
+                        dataset: Some(data_dir.clone()),
+                        out: None,
+                        backend: Some(opts.backend),
+                    },
+                )?;
+                stages.record(
+                    format!("evaluate {label}"),
+                    t.elapsed().as_secs_f64(),
+                    false,
+                )?;
+                say(format!(
+                    "evaluate {label}: {:.1} s",
+                    t.elapsed().as_secs_f64()
+                ));
+                e
+            }
+        };
+        evals.insert((seed, o, transitive), e);
+    }
+
+    // 4. The report.
+    let t = Instant::now();
+    let dataset_sha = evals
+        .values()
+        .next()
+        .map(|e| e.dataset_config_sha256.clone())
+        .unwrap_or_default();
+    let mut report = build_report(preset, &text, &dataset_sha, &seeds, &rcfg, &evals, out);
+    write_figures(&report, &rcfg, &seeds, &evals, out)?;
+    stages.record("report".into(), t.elapsed().as_secs_f64(), false)?;
+    report.stages = stages.list;
+    write_json(&out.join("report.json"), &report)?;
+    crate::dataset::atomic::write(&out.join("report.md"), markdown(&report).as_bytes())
+        .with_context(|| format!("{}: cannot write", out.join("report.md").display()))?;
+    Ok(report)
+}
+
+pub(super) type Evals = BTreeMap<(u64, Objective, bool), RunEvaluation>;
+
+fn build_report(
+    preset: &Path,
+    text: &[u8],
+    dataset_sha: &str,
+    seeds: &[u64],
+    rcfg: &ReproduceConfig,
+    evals: &Evals,
+    out: &Path,
+) -> Report {
+    let variants: Vec<VariantReport> = rcfg
+        .variants
+        .iter()
+        .map(|&o| {
+            let seeds_h: Vec<Headline> = seeds
+                .iter()
+                .map(|&s| {
+                    headline(
+                        s,
+                        &evals[&(s, o, false)].trained,
+                        evals.get(&(s, o, true)).map(|e| &e.trained),
+                    )
+                })
+                .collect();
+            VariantReport {
+                objective: o,
+                summary: summary(&seeds_h),
+                seeds: seeds_h,
+                paper: paper_values(o),
+                runs: seeds
+                    .iter()
+                    .flat_map(|&s| {
+                        [false, true]
+                            .into_iter()
+                            .filter(move |t| evals.contains_key(&(s, o, *t)))
+                            .map(move |t| run_dir(out, s, o, t))
+                    })
+                    .collect(),
+            }
+        })
+        .collect();
+    let first = rcfg.variants[0];
+    let untrained_seeds: Vec<Headline> = seeds
+        .iter()
+        .map(|&s| {
+            headline(
+                s,
+                &evals[&(s, first, false)].untrained,
+                rcfg.transitive_variants
+                    .first()
+                    .and_then(|t| evals.get(&(s, *t, true)))
+                    .map(|e| &e.untrained),
+            )
+        })
+        .collect();
+    let checks = checks(&variants);
+    Report {
+        format: REPORT_FORMAT.into(),
+        preset: preset.to_path_buf(),
+        preset_sha256: sha256_hex(text),
+        dataset_config_sha256: dataset_sha.to_string(),
+        seeds: seeds.to_vec(),
+        untrained: summary(&untrained_seeds),
+        untrained_seeds,
+        variants,
+        checks,
+        stages: Vec::new(),
+    }
+}
