@@ -73,7 +73,11 @@ pub(super) struct GridLayout {
 }
 
 impl GridLayout {
-    pub(super) fn new(row_labels: &[String], col_labels: &[String], cells: &[Vec<Option<Cell>>]) -> Self {
+    pub(super) fn new(
+        row_labels: &[String],
+        col_labels: &[String],
+        cells: &[Vec<Option<Cell>>],
+    ) -> Self {
         let rows = row_labels.len().max(cells.len());
         let cols = col_labels
             .len()
@@ -116,7 +120,13 @@ impl GridLayout {
 
     /// Top-left pixel and pixel size of a `w` x `h` image fitted into the box of (r, c),
     /// centred and with its aspect ratio kept.
-    pub(super) fn image_rect(&self, r: usize, c: usize, w: usize, h: usize) -> ((i32, i32), (i32, i32)) {
+    pub(super) fn image_rect(
+        &self,
+        r: usize,
+        c: usize,
+        w: usize,
+        h: usize,
+    ) -> ((i32, i32), (i32, i32)) {
         let (bx, by) = self.box_origin(r, c);
         let b = CELL_BOX as f64;
         let s = b / w.max(h).max(1) as f64;

@@ -1,7 +1,7 @@
 //! Figures drawn and read back.
 
-use super::*;
 use super::grid::GridLayout;
+use super::*;
 use std::collections::HashSet;
 use std::path::PathBuf;
 
