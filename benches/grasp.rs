@@ -77,6 +77,12 @@ fn bench_generate(c: &mut Criterion) {
     let (sim, sensors) = shipped_assets();
     let exp_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/ci.toml");
     let exp = tactx::experiment::Experiment::load(&exp_path).unwrap();
+    let text = std::fs::read_to_string(&exp_path).unwrap();
+    let spec = tactx::dataset::generate::Generation {
+        grasping: exp.grasping(),
+        dataset: exp.dataset.as_ref().unwrap(),
+        preset_text: &text,
+    };
     let out = tempfile::tempdir().unwrap();
     let mut g = c.benchmark_group("generate");
     let mut id = 0u64;
@@ -100,7 +106,7 @@ fn bench_generate(c: &mut Criterion) {
                 tactx::dataset::generate::write_trajectory(
                     &sim,
                     &sensors,
-                    &exp,
+                    &spec,
                     out.path(),
                     m,
                     "square",

@@ -10,8 +10,8 @@ use serde::Serialize;
 use sensor_models::Observation;
 use sim::{Phase, Simulator};
 
+use crate::config::{GraspSurvey, Grasping};
 use crate::dataset::pairing::Mounting;
-use crate::experiment::Experiment;
 use crate::probe::{SignalSummary, summarize};
 use crate::sensors::SensorSet;
 
@@ -50,26 +50,27 @@ fn strength(obs: &Observation) -> f64 {
     }
 }
 
-/// Runs the survey of `exp`: (mounting, indentor, episode) jobs in parallel, each
+/// Runs the survey `survey` of grasps `g`: (mounting, indentor, episode) jobs in parallel, each
 /// deterministic in (seed, job index) whatever the thread count; results in job order.
 pub fn survey(
     sim: &Simulator,
     sensors: &SensorSet,
-    exp: &Experiment,
+    g: Grasping,
+    survey: &GraspSurvey,
     progress: &indicatif::ProgressBar,
 ) -> anyhow::Result<Vec<GraspSummary>> {
-    let names: Vec<String> = if exp.grasp.indentors.is_empty() {
+    let names: Vec<String> = if survey.indentors.is_empty() {
         sim.catalogue().names().map(String::from).collect()
     } else {
-        for n in &exp.grasp.indentors {
+        for n in &survey.indentors {
             sim.catalogue().get(n)?;
         }
-        exp.grasp.indentors.clone()
+        survey.indentors.clone()
     };
     let mut jobs = Vec::new();
     for m in Mounting::ALL {
         for name in &names {
-            for _ in 0..exp.grasp.episodes_per_indentor {
+            for _ in 0..survey.episodes_per_indentor {
                 jobs.push((m, name.clone(), jobs.len() as u64));
             }
         }
@@ -77,13 +78,13 @@ pub fn survey(
     progress.set_length(jobs.len() as u64);
     jobs.par_iter()
         .map(|(m, name, episode)| {
-            let traj = sim.simulate(name, &exp.protocol, exp.seed, *episode)?;
+            let traj = sim.simulate(name, &g.protocol, g.seed, *episode)?;
             let mut peak = [0.0f64; 2];
             let sides = [m.left, m.right];
             for (side, kind) in sides.iter().enumerate() {
                 // Noise of each finger's sensor from its own stream of (seed, episode, side).
                 let mut rng =
-                    ChaCha8Rng::seed_from_u64(sim::finger_noise_seed(exp.seed, *episode, side));
+                    ChaCha8Rng::seed_from_u64(sim::finger_noise_seed(g.seed, *episode, side));
                 let model = sensors.get(*kind);
                 for f in &traj.frames {
                     peak[side] =

@@ -83,7 +83,7 @@ fn the_driver_decodes_the_emulated_eflesh_as_simulated() {
             for o in tactx::emulate::episode_observations(
                 &sim,
                 &sensors,
-                &exp,
+                exp.grasping(),
                 SensorKind::EFlesh,
                 name,
                 episode as u64,
@@ -163,7 +163,7 @@ fn the_daimon_driver_decodes_the_emulated_frame_stream_as_simulated() {
     let sent: Vec<Vec<f32>> = tactx::emulate::episode_observations(
         &sim,
         &sensors,
-        &exp,
+        exp.grasping(),
         SensorKind::Daimon,
         "large_ball",
         0,
@@ -209,7 +209,7 @@ fn a_simulated_finger_is_a_tactile_source_like_a_device() {
     let mut finger = tactx::emulate::SimulatedFinger::new(
         &sim,
         &sensors,
-        &exp,
+        exp.grasping(),
         SensorKind::FlexiTac,
         names.clone(),
         2,
@@ -230,7 +230,7 @@ fn a_simulated_finger_is_a_tactile_source_like_a_device() {
             tactx::emulate::episode_observations(
                 &sim,
                 &sensors,
-                &exp,
+                exp.grasping(),
                 SensorKind::FlexiTac,
                 &names[e],
                 e as u64,
@@ -248,7 +248,7 @@ fn a_simulated_finger_is_a_tactile_source_like_a_device() {
         tactx::emulate::SimulatedFinger::new(
             &sim,
             &sensors,
-            &exp,
+            exp.grasping(),
             SensorKind::EFlesh,
             vec!["nope".into()],
             1

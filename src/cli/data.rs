@@ -93,7 +93,8 @@ pub fn grasp(args: GraspArgs) -> Result<()> {
     let exp = Experiment::load(&args.config)?;
     let (sim, sensors, pool, bar) = workers(&args.assets.paths(), args.threads, "grasps")?;
     let start = std::time::Instant::now();
-    let rows = pool.install(|| crate::grasp::survey(&sim, &sensors, &exp, &bar))?;
+    let rows =
+        pool.install(|| crate::grasp::survey(&sim, &sensors, exp.grasping(), &exp.grasp, &bar))?;
     bar.finish_and_clear();
     let secs = start.elapsed().as_secs_f64();
     print!("{}", crate::grasp::table(&rows));
@@ -116,19 +117,23 @@ pub fn grasp(args: GraspArgs) -> Result<()> {
 /// Runs `tactx generate`.
 pub fn generate(args: GenerateArgs) -> Result<()> {
     let exp = Experiment::load(&args.config)?;
-    if exp.dataset.is_none() {
+    let Some(dataset) = exp.dataset.as_ref() else {
         bail!(
             "{}: section [dataset] is missing (trajectories_per_config, val_fraction)",
             args.config.display()
         );
-    }
+    };
     let text = std::fs::read_to_string(&args.config)
         .with_context(|| format!("{}: cannot read", args.config.display()))?;
+    let spec = crate::dataset::generate::Generation {
+        grasping: exp.grasping(),
+        dataset,
+        preset_text: &text,
+    };
     let (sim, sensors, pool, bar) = workers(&args.assets.paths(), args.threads, "trajectories")?;
     let start = std::time::Instant::now();
-    let manifest = pool.install(|| {
-        crate::dataset::generate::generate(&sim, &sensors, &exp, &text, &args.out, &bar)
-    })?;
+    let manifest = pool
+        .install(|| crate::dataset::generate::generate(&sim, &sensors, &spec, &args.out, &bar))?;
     bar.finish_and_clear();
     print!("{}", crate::dataset::generate::summary(&manifest));
     println!(

@@ -244,7 +244,7 @@ pub fn emulate(args: EmulateArgs) -> Result<()> {
         let obs = crate::emulate::episode_observations(
             &sim,
             &sensors,
-            &exp,
+            exp.grasping(),
             args.sensor,
             name,
             episode,

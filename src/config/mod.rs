@@ -45,6 +45,17 @@ pub struct Experiment {
     pub reproduce: Option<ReproduceConfig>,
 }
 
+/// What every stage that simulates grasps takes from a preset: the seed of every draw and
+/// the grasp protocol (the sections `tactx generate`, `tactx grasp`, `tactx emulate` and
+/// the task demonstrations share).
+#[derive(Debug, Clone, Copy)]
+pub struct Grasping<'a> {
+    /// The preset's seed.
+    pub seed: u64,
+    /// The scripted grasp and its randomization.
+    pub protocol: &'a ProtocolConfig,
+}
+
 /// The extent of the grasp survey.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -57,6 +68,14 @@ pub struct GraspSurvey {
 }
 
 impl Experiment {
+    /// The seed and protocol the grasp-simulating stages take.
+    pub fn grasping(&self) -> Grasping<'_> {
+        Grasping {
+            seed: self.seed,
+            protocol: &self.protocol,
+        }
+    }
+
     /// Loads and checks a preset; errors name the file and the field.
     pub fn load(path: &Path) -> Result<Self> {
         let text = std::fs::read_to_string(path)

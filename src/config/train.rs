@@ -266,9 +266,8 @@ impl LossConfig {
         self.weights_at(epoch as f64)
     }
 
-    /// lambda, alpha(t), beta(t) after `progress` epochs of training (fractional: the
-    /// trainer sets them every step, so a warm-up is linear in steps, not a staircase of
-    /// epochs), for the chosen objective.
+    /// lambda, alpha(t), beta(t) after `progress` epochs of training (fractional), for the
+    /// chosen objective. The trainer takes them at the start of each epoch.
     pub fn weights_at(&self, progress: f64) -> Weights {
         let epoch = progress;
         let alpha = ramp(

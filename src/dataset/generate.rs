@@ -19,10 +19,23 @@ use super::manifest::{Manifest, Split, TrajectoryEntry};
 use super::pairing::{Mounting, contact_gate};
 use super::shard::ShardData;
 use super::writer::{DatasetWriter, TrajectoryMeta, split_of};
-use crate::experiment::Experiment;
+use crate::config::Grasping;
 use crate::sensors::SensorSet;
 
 pub use crate::config::dataset::DatasetConfig;
+
+/// What `tactx generate` takes from a preset: the grasping stages' seed and protocol, the
+/// `[dataset]` section, and the preset's text (stored in the manifest; its hash identifies
+/// the dataset).
+#[derive(Debug, Clone, Copy)]
+pub struct Generation<'a> {
+    /// Seed and protocol.
+    pub grasping: Grasping<'a>,
+    /// The `[dataset]` section.
+    pub dataset: &'a DatasetConfig,
+    /// The preset's text.
+    pub preset_text: &'a str,
+}
 
 /// One planned trajectory.
 #[derive(Debug, Clone)]
@@ -37,18 +50,14 @@ struct Job {
 pub fn generate(
     sim: &Simulator,
     sensors: &SensorSet,
-    exp: &Experiment,
-    config_text: &str,
+    spec: &Generation,
     out: &Path,
     progress: &indicatif::ProgressBar,
 ) -> anyhow::Result<Manifest> {
-    let cfg = exp
-        .dataset
-        .as_ref()
-        .ok_or_else(|| anyhow::anyhow!("the preset has no [dataset] section"))?;
+    let cfg = spec.dataset;
     let writer = DatasetWriter::open(
         out,
-        config_text.to_string(),
+        spec.preset_text.to_string(),
         sensors.eflesh.params().magnetometers.clone(),
         &[],
         |_| "holds a dataset made from another preset; choose another --out or delete it".into(),
@@ -83,7 +92,7 @@ pub fn generate(
     let plan = Plan {
         sim,
         sensors,
-        exp,
+        grasping: spec.grasping,
         cfg,
         writer: &writer,
     };
@@ -99,22 +108,18 @@ pub fn generate(
 }
 
 /// Simulates, observes and writes trajectory `id` (mounting `mounting`, object `object`) of
-/// `exp` into `out/shards/`, as `generate` does for each of its jobs; returns its manifest
-/// entry. The shard is kept if it is already there, checks, and came from the same preset
-/// (here: the preset's TOML serialization).
+/// `spec` into `out/shards/`, as `generate` does for each of its jobs; returns its manifest
+/// entry. The shard is kept if it is already there, checks, and came from the same preset.
 pub fn write_trajectory(
     sim: &Simulator,
     sensors: &SensorSet,
-    exp: &Experiment,
+    spec: &Generation,
     out: &Path,
     mounting: Mounting,
     object: &str,
     id: u64,
 ) -> anyhow::Result<TrajectoryEntry> {
-    let cfg = exp
-        .dataset
-        .as_ref()
-        .ok_or_else(|| anyhow::anyhow!("the preset has no [dataset] section"))?;
+    let cfg = spec.dataset;
     let object_id = sim
         .catalogue()
         .names()
@@ -128,7 +133,7 @@ pub fn write_trajectory(
     };
     let writer = DatasetWriter::open(
         out,
-        toml::to_string(exp)?,
+        spec.preset_text.to_string(),
         sensors.eflesh.params().magnetometers.clone(),
         &[],
         |_| "holds a dataset made from another preset".into(),
@@ -137,7 +142,7 @@ pub fn write_trajectory(
         &Plan {
             sim,
             sensors,
-            exp,
+            grasping: spec.grasping,
             cfg,
             writer: &writer,
         },
@@ -149,7 +154,7 @@ pub fn write_trajectory(
 struct Plan<'a> {
     sim: &'a Simulator,
     sensors: &'a SensorSet,
-    exp: &'a Experiment,
+    grasping: Grasping<'a>,
     cfg: &'a DatasetConfig,
     writer: &'a DatasetWriter,
 }
@@ -158,28 +163,29 @@ fn run_job(plan: &Plan<'_>, job: &Job) -> anyhow::Result<TrajectoryEntry> {
     let Plan {
         sim,
         sensors,
-        exp,
+        grasping,
         cfg,
         writer,
     } = *plan;
-    let frames = exp.protocol.phases.total();
+    let frames = grasping.protocol.phases.total();
     let meta = TrajectoryMeta {
         id: job.id,
         mounting: job.mounting,
         object_id: job.object_id,
         object: job.object.clone(),
-        split: split_of(exp.seed, job.id, cfg.val_fraction),
+        split: split_of(grasping.seed, job.id, cfg.val_fraction),
     };
     let sides = [job.mounting.left, job.mounting.right];
     // Resume: a finished shard of this preset is kept.
     if let Some(entry) = writer.existing(&meta, frames) {
         return Ok(entry);
     }
-    let traj = sim.simulate(&job.object, &exp.protocol, exp.seed, job.id)?;
+    let traj = sim.simulate(&job.object, &grasping.protocol, grasping.seed, job.id)?;
     let mut obs: [Vec<Observation>; 2] = [Vec::with_capacity(frames), Vec::with_capacity(frames)];
     for (side, kind) in sides.iter().enumerate() {
         // Each finger's sensor noise from its own stream of (seed, trajectory, side).
-        let mut rng = ChaCha8Rng::seed_from_u64(sim::finger_noise_seed(exp.seed, job.id, side));
+        let mut rng =
+            ChaCha8Rng::seed_from_u64(sim::finger_noise_seed(grasping.seed, job.id, side));
         let model = sensors.get(*kind);
         obs[side] = traj
             .frames

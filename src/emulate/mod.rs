@@ -18,7 +18,7 @@ use rand_chacha::ChaCha8Rng;
 use sensor_models::{Observation, SensorKind};
 use sim::{Simulator, splitmix64};
 
-use crate::experiment::Experiment;
+use crate::config::Grasping;
 use crate::sensors::SensorSet;
 
 /// Die temperature the emulated AnySkin chips report (degrees C).
@@ -65,13 +65,13 @@ pub fn at_rate(protocol: &sim::ProtocolConfig, rate: f64) -> sim::ProtocolConfig
     p
 }
 
-/// The observations of episode `episode` (of indentor `indentor`, the preset's protocol
-/// and seed) by the sensor of `kind` on finger `finger` (0 left, 1 right), with the noise
+/// The observations of episode `episode` (of indentor `indentor`, under the protocol and
+/// seed of `g`) by the sensor of `kind` on finger `finger` (0 left, 1 right), with the noise
 /// draws `tactx generate` makes for that finger.
 pub fn episode_observations(
     sim: &Simulator,
     sensors: &SensorSet,
-    exp: &Experiment,
+    g: Grasping,
     kind: SensorKind,
     indentor: &str,
     episode: u64,
@@ -80,8 +80,8 @@ pub fn episode_observations(
     if finger > 1 {
         bail!("finger {finger}: expected 0 (left) or 1 (right)");
     }
-    let traj = sim.simulate(indentor, &exp.protocol, exp.seed, episode)?;
-    let mut rng = ChaCha8Rng::seed_from_u64(sim::finger_noise_seed(exp.seed, episode, finger));
+    let traj = sim.simulate(indentor, g.protocol, g.seed, episode)?;
+    let mut rng = ChaCha8Rng::seed_from_u64(sim::finger_noise_seed(g.seed, episode, finger));
     let model = sensors.get(kind);
     Ok(traj
         .frames
@@ -143,7 +143,7 @@ pub struct SimulatedFinger<'a> {
     kind: SensorKind,
     sim: &'a Simulator,
     sensors: &'a SensorSet,
-    exp: &'a Experiment,
+    grasping: Grasping<'a>,
     indentors: Vec<String>,
     episodes: u64,
     episode: u64,
@@ -157,7 +157,7 @@ impl<'a> SimulatedFinger<'a> {
     pub fn new(
         sim: &'a Simulator,
         sensors: &'a SensorSet,
-        exp: &'a Experiment,
+        grasping: Grasping<'a>,
         kind: SensorKind,
         indentors: Vec<String>,
         episodes: u64,
@@ -173,7 +173,7 @@ impl<'a> SimulatedFinger<'a> {
             kind,
             sim,
             sensors,
-            exp,
+            grasping,
             indentors,
             episodes,
             episode: 0,
@@ -206,7 +206,7 @@ impl sensor_models::TactileSource for SimulatedFinger<'_> {
             let obs = episode_observations(
                 self.sim,
                 self.sensors,
-                self.exp,
+                self.grasping,
                 self.kind,
                 name,
                 self.episode,
@@ -220,7 +220,7 @@ impl sensor_models::TactileSource for SimulatedFinger<'_> {
             self.episode += 1;
         }
         let observation = self.queue.pop_front().expect("non-empty");
-        let time_s = self.frame as f64 / self.exp.protocol.frame_rate;
+        let time_s = self.frame as f64 / self.grasping.protocol.frame_rate;
         self.frame += 1;
         Ok(Some(sensor_models::Sample {
             time_s,

@@ -526,9 +526,9 @@ pub fn object_id(catalogue: &sim::IndentorCatalogue, object: &str) -> Result<usi
 
 #[cfg(test)]
 mod tests {
+    use super::pairing::tests::support::{ef, ft, sample};
     use super::*;
     use crate::dataset::Dataset;
-    use super::pairing::tests::support::{ef, ft, sample};
     use std::collections::VecDeque;
 
     /// A device replaying `samples`, then failing as an unplugged one does, or (`fails`

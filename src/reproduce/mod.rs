@@ -194,8 +194,15 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
         };
         let text_str = String::from_utf8(text.clone())
             .with_context(|| format!("{}: not UTF-8", preset.display()))?;
-        let m =
-            crate::dataset::generate::generate(&sim, &sensors, &exp, &text_str, &data_dir, &bar)?;
+        let Some(dataset) = exp.dataset.as_ref() else {
+            bail!("{}: section [dataset] is missing", preset.display());
+        };
+        let spec = crate::dataset::generate::Generation {
+            grasping: exp.grasping(),
+            dataset,
+            preset_text: &text_str,
+        };
+        let m = crate::dataset::generate::generate(&sim, &sensors, &spec, &data_dir, &bar)?;
         bar.finish_and_clear();
         if opts.progress {
             print!("{}", crate::dataset::generate::summary(&m));

@@ -123,8 +123,7 @@ pub struct TermMeans {
 pub struct EpochMetrics {
     /// 0-based epoch.
     pub epoch: usize,
-    /// The weights of this epoch's last step (the warm-ups advance every step), at which
-    /// the validation terms are weighed.
+    /// The weights of this epoch.
     pub weights: Weights,
     /// Training terms per selected pair dataset (as JSON, keyed `D_DE`, ...).
     pub train: BTreeMap<PairDataset, TermMeans>,
@@ -573,12 +572,11 @@ pub fn train(
     for epoch in start..end {
         let t0 = Instant::now();
         bar.set_message(format!("{}/{}", epoch + 1, cfg.epochs));
-        // The warm-ups advance every step: step k of epoch e trains at e + k / steps epochs.
-        let weights_of = |step: usize| {
-            cfg.loss
-                .weights_at(epoch as f64 + step as f64 / steps as f64)
-        };
-        let w = weights_of(steps - 1);
+        // The warm-ups advance once an epoch, as an epoch-indexed schedule does (the paper's
+        // "warmed up over the first 30 epochs"), so epoch 0 of a warm-up trains on
+        // reconstruction alone. Advancing them every step instead was tried on the ci preset
+        // (seed 42): the positive-pair cosine fell from 0.78 to 0.06.
+        let w = cfg.loss.weights(epoch);
         let plans: Vec<Vec<Vec<FrameRef>>> = data
             .pairs
             .iter()
@@ -604,11 +602,10 @@ pub fn train(
                 })
                 .collect();
             let terms;
-            let ws = weights_of(step);
             (model, terms) =
-                train_step(model, &mut optim, cfg.learning_rate, &cfg.loss, ws, batches);
+                train_step(model, &mut optim, cfg.learning_rate, &cfg.loss, w, batches);
             for (k, t) in terms.iter().enumerate() {
-                accs[k].add(t, ws, 1.0);
+                accs[k].add(t, w, 1.0);
             }
             bar.inc(1);
         }
