@@ -59,14 +59,7 @@ pub fn survey(
     survey: &GraspSurvey,
     progress: &indicatif::ProgressBar,
 ) -> anyhow::Result<Vec<GraspSummary>> {
-    let names: Vec<String> = if survey.indentors.is_empty() {
-        sim.catalogue().names().map(String::from).collect()
-    } else {
-        for n in &survey.indentors {
-            sim.catalogue().get(n)?;
-        }
-        survey.indentors.clone()
-    };
+    let names = sim.catalogue().names_or_all(&survey.indentors)?;
     let mut jobs = Vec::new();
     for m in Mounting::ALL {
         for name in &names {
@@ -78,7 +71,7 @@ pub fn survey(
     progress.set_length(jobs.len() as u64);
     jobs.par_iter()
         .map(|(m, name, episode)| {
-            let traj = sim.simulate(name, &g.protocol, g.seed, *episode)?;
+            let traj = sim.simulate(name, g.protocol, g.seed, *episode)?;
             let mut peak = [0.0f64; 2];
             let sides = [m.left, m.right];
             for (side, kind) in sides.iter().enumerate() {

@@ -247,6 +247,24 @@ impl IndentorCatalogue {
         self.indentors.iter().map(|i| i.name.as_str())
     }
 
+    /// The object id of indentor `name`: its index in the catalogue (what datasets store).
+    pub fn id(&self, name: &str) -> Result<usize, SimError> {
+        self.get(name)?;
+        Ok(self.names().position(|n| n == name).expect("found by get"))
+    }
+
+    /// `names` checked against the catalogue, or every name of the catalogue when `names`
+    /// is empty (what a preset's or a command's indentor list means).
+    pub fn names_or_all(&self, names: &[String]) -> Result<Vec<String>, SimError> {
+        if names.is_empty() {
+            return Ok(self.names().map(String::from).collect());
+        }
+        for n in names {
+            self.get(n)?;
+        }
+        Ok(names.to_vec())
+    }
+
     /// How many indentors.
     pub fn len(&self) -> usize {
         self.indentors.len()

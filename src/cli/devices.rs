@@ -189,14 +189,7 @@ pub fn emulate(args: EmulateArgs) -> Result<()> {
     let assets = args.assets.paths();
     let sim = sim::Simulator::load(&assets.gripper(), &assets.indentors())?;
     let sensors = crate::sensors::SensorSet::load(&assets.sensors())?;
-    let names: Vec<String> = if args.indentor.is_empty() {
-        sim.catalogue().names().map(String::from).collect()
-    } else {
-        for n in &args.indentor {
-            sim.catalogue().get(n)?;
-        }
-        args.indentor.clone()
-    };
+    let names = sim.catalogue().names_or_all(&args.indentor)?;
     let mut device = if wire == Wire::Daimon {
         let address = args.listen.clone().unwrap_or_else(|| {
             std::env::temp_dir()

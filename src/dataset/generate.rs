@@ -55,26 +55,12 @@ pub fn generate(
     progress: &indicatif::ProgressBar,
 ) -> anyhow::Result<Manifest> {
     let cfg = spec.dataset;
-    let writer = DatasetWriter::open(
-        out,
-        spec.preset_text.to_string(),
-        sensors.eflesh.params().magnetometers.clone(),
-        &[],
-        |_| "holds a dataset made from another preset; choose another --out or delete it".into(),
-    )?;
+    let writer = open_writer(sensors, spec, out)?;
     let catalogue = sim.catalogue();
-    let names: Vec<String> = if cfg.indentors.is_empty() {
-        catalogue.names().map(String::from).collect()
-    } else {
-        cfg.indentors.clone()
-    };
+    let names = catalogue.names_or_all(&cfg.indentors)?;
     let ids: Vec<usize> = names
         .iter()
-        .map(|n| {
-            catalogue
-                .get(n)
-                .map(|_| catalogue.names().position(|m| m == n).unwrap())
-        })
+        .map(|n| catalogue.id(n))
         .collect::<Result<_, _>>()?;
     let mut jobs = Vec::new();
     for m in Mounting::ALL {
@@ -120,24 +106,14 @@ pub fn write_trajectory(
     id: u64,
 ) -> anyhow::Result<TrajectoryEntry> {
     let cfg = spec.dataset;
-    let object_id = sim
-        .catalogue()
-        .names()
-        .position(|n| n == object)
-        .ok_or_else(|| anyhow::anyhow!("unknown object {object}"))?;
+    let object_id = sim.catalogue().id(object)?;
     let job = Job {
         id,
         mounting,
         object_id,
         object: object.to_string(),
     };
-    let writer = DatasetWriter::open(
-        out,
-        spec.preset_text.to_string(),
-        sensors.eflesh.params().magnetometers.clone(),
-        &[],
-        |_| "holds a dataset made from another preset".into(),
-    )?;
+    let writer = open_writer(sensors, spec, out)?;
     run_job(
         &Plan {
             sim,
@@ -148,6 +124,21 @@ pub fn write_trajectory(
         },
         &job,
     )
+}
+
+/// The dataset writer of `spec` into `out`.
+fn open_writer(
+    sensors: &SensorSet,
+    spec: &Generation,
+    out: &Path,
+) -> anyhow::Result<DatasetWriter> {
+    Ok(DatasetWriter::open(
+        out,
+        spec.preset_text.to_string(),
+        sensors.eflesh.params().magnetometers.clone(),
+        &[],
+        |_| "holds a dataset made from another preset; choose another --out or delete it".into(),
+    )?)
 }
 
 /// What every job of one generation shares.
@@ -180,7 +171,7 @@ fn run_job(plan: &Plan<'_>, job: &Job) -> anyhow::Result<TrajectoryEntry> {
     if let Some(entry) = writer.existing(&meta, frames) {
         return Ok(entry);
     }
-    let traj = sim.simulate(&job.object, &grasping.protocol, grasping.seed, job.id)?;
+    let traj = sim.simulate(&job.object, grasping.protocol, grasping.seed, job.id)?;
     let mut obs: [Vec<Observation>; 2] = [Vec::with_capacity(frames), Vec::with_capacity(frames)];
     for (side, kind) in sides.iter().enumerate() {
         // Each finger's sensor noise from its own stream of (seed, trajectory, side).

@@ -513,15 +513,7 @@ pub fn record(
 /// Resolves `object` in the indentor catalogue of `assets` (its id is its index, as in
 /// generated data).
 pub fn object_id(catalogue: &sim::IndentorCatalogue, object: &str) -> Result<usize> {
-    catalogue
-        .names()
-        .position(|n| n == object)
-        .with_context(|| {
-            format!(
-                "--object {object}: not in the indentor catalogue; expected one of {}",
-                catalogue.names().collect::<Vec<_>>().join(", ")
-            )
-        })
+    catalogue.id(object).context("--object")
 }
 
 #[cfg(test)]
