@@ -273,3 +273,106 @@ pub fn rows(t: Tensor<2>) -> Vec<Vec<f32>> {
     let v: Vec<f32> = t.into_data().try_to_vec().expect("float tensor");
     v.chunks(d).map(<[f32]>::to_vec).collect()
 }
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    /// The smallest architecture of the ci shapes.
+    pub(crate) fn tiny() -> ModelConfig {
+        ModelConfig {
+            feature_dim: 32,
+            daimon_resolution: 28,
+            daimon_stem: 4,
+            daimon_widths: vec![4, 8],
+            daimon_blocks: vec![1, 1],
+            daimon_decoder: vec![4, 4],
+            eflesh_hidden: vec![8],
+            flexitac_widths: vec![4, 8],
+            ..ModelConfig::default()
+        }
+    }
+
+    fn norm() -> Normalization {
+        Normalization {
+            daimon_mean: [0.01, 0.0, 0.0],
+            daimon_std: [0.02, 0.01, 0.01],
+            eflesh_mean: [5.0; 15],
+            eflesh_std: [100.0; 15],
+            flexitac_mean: 0.1,
+            flexitac_std: 0.2,
+            frames: [1, 1, 1],
+        }
+    }
+
+    fn eflesh(k: usize) -> Observation {
+        Observation::EFlesh(sensor_models::EFleshObservation {
+            field_ut: std::array::from_fn(|c| (c * 37 + k * 11) as f32 - 200.0),
+        })
+    }
+
+    #[test]
+    fn a_saved_model_loads_to_the_same_outputs_and_refuses_another_shape() {
+        let dir = tempfile::tempdir().unwrap();
+        let device = Device::flex();
+        let cfg = tiny();
+        device.seed(3);
+        let model = cfg.init(&device);
+        let path = dir.path().join("model.safetensors");
+        save_model(&model, &cfg, &path).unwrap();
+        let (back, got) = load_model(&path, Some(&cfg), &device).unwrap();
+        assert_eq!(got, cfg);
+        let x = Tensor::<4>::from_data(
+            TensorData::new(
+                (0..30).map(|v| v as f32 * 0.1).collect::<Vec<_>>(),
+                [2, 15, 1, 1],
+            ),
+            &device,
+        );
+        let (a, b) = (
+            model.branch(SensorKind::EFlesh).encoder.forward(x.clone()),
+            back.branch(SensorKind::EFlesh).encoder.forward(x),
+        );
+        assert_eq!(rows(a.mu), rows(b.mu));
+        let other = ModelConfig {
+            latent_dim: 8,
+            ..tiny()
+        };
+        let e = load_model(&path, Some(&other), &device)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(&path.display().to_string()), "{e}");
+    }
+
+    #[test]
+    fn a_deployed_encoder_encodes_its_sensor_alone_as_the_whole_model_does() {
+        let dir = tempfile::tempdir().unwrap();
+        let device = Device::flex();
+        let cfg = tiny();
+        device.seed(5);
+        let model = cfg.init(&device);
+        let path = dir.path().join("eflesh.safetensors");
+        save_encoder(&model, SensorKind::EFlesh, &cfg, &norm(), &path).unwrap();
+        let enc = DeployedEncoder::load(&path, SensorKind::EFlesh, &device).unwrap();
+        assert_eq!(enc.norm, norm());
+        let obs = [eflesh(0), eflesh(1), eflesh(2)];
+        let refs: Vec<&Observation> = obs.iter().collect();
+        let got = enc.encode(&refs).unwrap();
+        let x = inputs(SensorKind::EFlesh, &refs, &norm(), 28, &device);
+        let want = rows(model.branch(SensorKind::EFlesh).encoder.forward(x).mu);
+        assert_eq!(got, want);
+        // Another sensor's file, or another sensor's observations: one line each.
+        let e = DeployedEncoder::load(&path, SensorKind::Daimon, &device)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("eflesh encoder"), "{e}");
+        let ft = Observation::FlexiTac(sensor_models::FlexiTacObservation {
+            raw: vec![0; 192],
+            pressure: vec![0.0; 192],
+        });
+        let e = enc.encode(&[&ft]).unwrap_err().to_string();
+        assert!(e.contains("flexitac observation"), "{e}");
+        let e = load_model(&path, None, &device).unwrap_err().to_string();
+        assert!(e.contains("whole model"), "{e}");
+    }
+}

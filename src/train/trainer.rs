@@ -753,3 +753,118 @@ pub fn record_losses(history: &[EpochMetrics], path: &Path) -> Result<()> {
     }
     crate::recording::finish(rec, tmp, path)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::train::checkpoint::tests::tiny;
+
+    fn frames(n: usize) -> Vec<FrameRef> {
+        (0..n)
+            .map(|k| FrameRef {
+                trajectory: k / 7,
+                frame: k % 7,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn an_epochs_batches_are_whole_permutations_fixed_by_seed_epoch_and_pair() {
+        let all = frames(50);
+        let b = epoch_batches(&all, 16, 6, 42, 3, 1);
+        assert_eq!(b.len(), 6);
+        // Permutations of 50 cut into batches of 16: 3 per permutation, the tail of 2 dropped.
+        for perm in b.chunks(3) {
+            let mut seen: Vec<FrameRef> = perm.iter().flatten().copied().collect();
+            assert_eq!(seen.len(), 48);
+            seen.sort_by_key(|f| (f.trajectory, f.frame));
+            seen.dedup();
+            assert_eq!(seen.len(), 48, "a frame twice in one permutation");
+        }
+        assert_eq!(b, epoch_batches(&all, 16, 6, 42, 3, 1));
+        assert_ne!(b, epoch_batches(&all, 16, 6, 42, 4, 1));
+        assert_ne!(b, epoch_batches(&all, 16, 6, 42, 3, 2));
+        assert_ne!(b, epoch_batches(&all, 16, 6, 43, 3, 1));
+    }
+
+    #[test]
+    fn the_noise_streams_of_steps_and_pairs_are_distinct() {
+        use rand::Rng;
+        let first = |epoch, step, stream| rng(7, epoch, step, stream).random::<u64>();
+        let draws = [
+            first(0, 1, 0),
+            first(0, 2, 0),
+            first(1, 1, 0),
+            first(0, 1, 1),
+        ];
+        for i in 0..draws.len() {
+            for j in i + 1..draws.len() {
+                assert_ne!(draws[i], draws[j]);
+            }
+        }
+    }
+
+    /// A tiny model overfits one fixed batch of each pair dataset: every term the step
+    /// optimizes falls, which the loop's bookkeeping (gradients of the summed loss, Adam,
+    /// the model handed back) must allow.
+    #[test]
+    fn training_steps_on_a_fixed_batch_lower_the_objective() {
+        let device = Device::flex().autodiff();
+        let cfg = TrainConfig {
+            model: tiny(),
+            ..toml::from_str("epochs = 1\nlearning_rate = 3e-3").unwrap()
+        };
+        let mut model = initial_model(&cfg, 1, &device);
+        let mut optim = optimizer(&cfg);
+        let w = cfg.loss.weights(100);
+        let n = 8;
+        let input = |kind: SensorKind, salt: usize| -> Tensor<4> {
+            let shape = cfg.model.input_shape(kind);
+            let len: usize = shape.iter().product();
+            let v: Vec<f32> = (0..n * len)
+                .map(|i| (((i * 31 + salt * 7) % 17) as f32 - 8.0) / 8.0)
+                .collect();
+            let mut dims = [n, 1, 1, 1];
+            for (d, s) in dims[1..].iter_mut().zip(shape.iter().chain([1, 1].iter())) {
+                *d = *s;
+            }
+            Tensor::from_data(TensorData::new(v, dims), &device)
+        };
+        let mut r = rng(1, 0, 1, 0);
+        let eps: Vec<[Tensor<2>; 2]> = (0..3)
+            .map(|_| [0, 1].map(|_| noise(&mut r, n, cfg.model.latent_dim, &device)))
+            .collect();
+        let batches = || -> Vec<StepBatch> {
+            PairDataset::ALL
+                .iter()
+                .enumerate()
+                .map(|(k, &pair)| {
+                    let [a, b] = pair.sensors();
+                    StepBatch {
+                        pair,
+                        x: [input(a, k), input(b, k + 1)],
+                        eps: eps[k].clone(),
+                    }
+                })
+                .collect()
+        };
+        let total = |t: &[PairTerms]| t.iter().map(|t| scalar(&t.total(w))).sum::<f64>();
+        let mut first = None;
+        let mut last = 0.0;
+        for _ in 0..30 {
+            let terms;
+            (model, terms) = train_step(
+                model,
+                &mut optim,
+                cfg.learning_rate,
+                &cfg.loss,
+                w,
+                batches(),
+            );
+            last = total(&terms);
+            first.get_or_insert(last);
+        }
+        let first = first.unwrap();
+        assert!(last.is_finite() && last < 0.7 * first, "{first} -> {last}");
+    }
+}
