@@ -19,11 +19,17 @@ use crate::flexitac::{FrameParser, HostProcessing, Layout};
 
 /// Opens a serial device (or a pseudo-terminal's device path) with a short read timeout, so
 /// a silent device is retried rather than blocking forever.
-pub fn open_serial(path: &str, baud: u32) -> Result<Box<dyn serialport::SerialPort>, String> {
+pub fn open_serial(path: &str, baud: u32) -> Result<Box<dyn serialport::SerialPort>, crate::Error> {
     serialport::new(path, baud)
         .timeout(Duration::from_millis(100))
         .open()
-        .map_err(|e| format!("{path}: cannot open: {e}"))
+        .map_err(|e| {
+            crate::error::Kind::Open {
+                path: path.to_string(),
+                reason: e.to_string(),
+            }
+            .into()
+        })
 }
 
 /// Reads once into `buf`: the bytes read, `Ok(None)` at the end of the stream; timeouts and
@@ -292,13 +298,17 @@ impl<R: Read + Send> FlexiTacDriver<R> {
         reader: R,
         layout: Layout,
         origin: (usize, usize),
-    ) -> Result<Self, String> {
+    ) -> Result<Self, crate::Error> {
         if origin.0 + FLEXITAC_ROWS > layout.rows || origin.1 + FLEXITAC_COLS > layout.cols {
-            return Err(format!(
-                "{name}: a {FLEXITAC_ROWS} x {FLEXITAC_COLS} window at {origin:?} does not fit a \
-                 {} x {} pad",
-                layout.rows, layout.cols
-            ));
+            return Err(crate::error::Kind::Window {
+                name: name.to_string(),
+                rows: FLEXITAC_ROWS,
+                cols: FLEXITAC_COLS,
+                origin,
+                pad_rows: layout.rows,
+                pad_cols: layout.cols,
+            }
+            .into());
         }
         Ok(Self {
             name: name.to_string(),
@@ -397,22 +407,28 @@ impl<R: Read + Send> TactileSource for FlexiTacDriver<R> {
 /// Connects to a Daimon frame stream ([`crate::daimon`]) served on the vendor side: a Unix
 /// socket when `address` is a path (it starts with `/` or `.`), otherwise a TCP `host:port`
 /// (loopback, in practice). Reads time out after 100 ms, so a silent sender is retried.
-pub fn open_frame_stream(address: &str) -> Result<Box<dyn Read + Send>, String> {
+pub fn open_frame_stream(address: &str) -> Result<Box<dyn Read + Send>, crate::Error> {
     let timeout = Some(Duration::from_millis(100));
+    let fail = |what: &str, e: std::io::Error| crate::error::Kind::Connect {
+        address: address.to_string(),
+        what: what.to_string(),
+        reason: e.to_string(),
+    };
     if daimon::is_socket_path(address) {
         let s = std::os::unix::net::UnixStream::connect(address)
-            .map_err(|e| format!("{address}: cannot connect to the frame stream: {e}"))?;
+            .map_err(|e| fail("cannot connect to the frame stream", e))?;
         s.set_read_timeout(timeout)
-            .map_err(|e| format!("{address}: {e}"))?;
+            .map_err(|e| fail("cannot set a read timeout", e))?;
         Ok(Box::new(s))
     } else {
         let s = std::net::TcpStream::connect(address).map_err(|e| {
-            format!(
-                "{address}: cannot connect to the frame stream (host:port or a socket path): {e}"
+            fail(
+                "cannot connect to the frame stream (host:port or a socket path)",
+                e,
             )
         })?;
         s.set_read_timeout(timeout)
-            .map_err(|e| format!("{address}: {e}"))?;
+            .map_err(|e| fail("cannot set a read timeout", e))?;
         Ok(Box::new(s))
     }
 }
@@ -544,8 +560,17 @@ mod tests {
     #[test]
     fn a_frame_stream_that_is_not_there_is_named() {
         let e = open_frame_stream("/nonexistent/daimon.sock").err().unwrap();
+        assert!(e.is_open_failure());
+        let e = e.to_string();
         assert!(
             e.starts_with("/nonexistent/daimon.sock: cannot connect"),
+            "{e}"
+        );
+        let e = open_serial("/nonexistent/ttyUSB9", 115_200).err().unwrap();
+        assert!(e.is_open_failure());
+        assert!(
+            e.to_string()
+                .starts_with("/nonexistent/ttyUSB9: cannot open"),
             "{e}"
         );
     }

@@ -52,11 +52,11 @@ pub struct Pty {
 }
 
 /// Opens a pseudo-terminal pair.
-pub fn open_pty() -> Result<Pty, String> {
+pub fn open_pty() -> Result<Pty, crate::Error> {
     let (master, slave) =
-        serialport::TTYPort::pair().map_err(|e| format!("cannot open a pseudo-terminal: {e}"))?;
+        serialport::TTYPort::pair().map_err(|e| crate::error::Kind::Pty(e.to_string()))?;
     let path = serialport::SerialPort::name(&slave)
-        .ok_or_else(|| "the pseudo-terminal has no device path".to_string())?;
+        .ok_or_else(|| crate::error::Kind::Pty("it has no device path".into()))?;
     Ok(Pty {
         master,
         slave,

@@ -14,7 +14,10 @@ pub mod daimon;
 pub mod driver;
 pub mod eflesh;
 pub mod emulate;
+pub mod error;
 pub mod flexitac;
+
+pub use error::Error;
 
 /// What a parser has seen so far.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]

@@ -40,7 +40,7 @@ pub struct Device {
 impl Device {
     /// A pseudo-terminal (eFlesh and FlexiTac are serial devices).
     pub fn pty() -> Result<Self> {
-        let pty = hardware::emulate::open_pty().map_err(|e| anyhow::anyhow!(e))?;
+        let pty = hardware::emulate::open_pty()?;
         let slave = pty.slave;
         Ok(Self {
             path: pty.path,

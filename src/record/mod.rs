@@ -189,7 +189,7 @@ pub fn open_device(
         SensorKind::EFlesh => Box::new(
             EFleshDriver::new(
                 a,
-                open_serial(a, opts.eflesh_baud).map_err(anyhow::Error::msg)?,
+                open_serial(a, opts.eflesh_baud)?,
                 opts.eflesh_mode,
                 opts.zero_frames,
             )
@@ -198,20 +198,14 @@ pub fn open_device(
         SensorKind::FlexiTac => Box::new(
             FlexiTacDriver::new(
                 a,
-                open_serial(a, opts.flexitac_baud).map_err(anyhow::Error::msg)?,
+                open_serial(a, opts.flexitac_baud)?,
                 opts.flexitac_layout,
                 opts.flexitac_origin,
-            )
-            .map_err(anyhow::Error::msg)?
+            )?
             .with_epoch(epoch),
         ),
         SensorKind::Daimon => Box::new(
-            DaimonDriver::new(
-                a,
-                open_frame_stream(a).map_err(anyhow::Error::msg)?,
-                opts.zero_frames,
-            )
-            .with_epoch(epoch),
+            DaimonDriver::new(a, open_frame_stream(a)?, opts.zero_frames).with_epoch(epoch),
         ),
     })
 }
