@@ -172,6 +172,8 @@ fn reproduce_writes_a_complete_report_and_resumes() {
         "60.8%",
         "±",
         "figures/tsne.png",
+        "## Does the latent carry the contact?",
+        "active units",
     ] {
         assert!(md.contains(needle), "report.md lacks {needle:?}:\n{md}");
     }
@@ -252,7 +254,19 @@ fn reproduce_writes_a_complete_report_and_resumes() {
         stdout.contains("untrained") && stdout.contains("trained"),
         "{stdout}"
     );
+    assert!(
+        stdout.contains("posteriors on validation") && stdout.contains("active"),
+        "{stdout}"
+    );
     let e = read(&alone.join("evaluation.json"));
+    for sensor in ["daimon", "eflesh", "flexitac"] {
+        let d = &e["trained"]["latent"][sensor];
+        assert!(d["kl"].as_f64().unwrap() >= 0.0, "{d}");
+        assert!(d["active_units"].as_u64().unwrap() <= 16, "{d}");
+        assert!(d["recon_mean_predictor"].as_f64().unwrap() > 0.0, "{d}");
+        // The untrained model's decoders are not scored.
+        assert!(e["untrained"]["latent"][sensor]["recon_self"].is_null());
+    }
     assert_eq!(e["format"], "tactx-eval/1");
     assert_eq!(e["objective"], "l2_align");
     assert_eq!(e["seed"], 2);
@@ -290,4 +304,77 @@ fn reproduce_writes_a_complete_report_and_resumes() {
         let e = err_line(&reproduce(&path, &tmp.path().join("bad-out")));
         assert!(e.contains("bad.toml") && e.contains(needle), "{bad}: {e}");
     }
+}
+
+/// The scaling curves: every point trained with its own data or steps, evaluated, in the
+/// report's JSON, Markdown and figures; a rerun resumes every point.
+#[test]
+fn scaling_curves_train_each_point_and_land_in_the_report() {
+    let tmp = tempfile::tempdir().unwrap();
+    let preset = tmp.path().join("scaling.toml");
+    let text = PRESET
+        .replace("seeds = [1, 2]", "seeds = [3]\nvariants = [\"tactx\"]")
+        .replace(
+            "transitive_variants = [\"tactx\", \"recon_only\", \"l2_align\"]",
+            "transitive_variants = []\n[reproduce.scaling]\ntrajectories = [1, 2]\nsteps = [2, 6]",
+        );
+    std::fs::write(&preset, &text).unwrap();
+    let out = tmp.path().join("out");
+    ok(&reproduce(&preset, &out));
+    let r = read(&out.join("report.json"));
+    let s = &r["scaling"];
+    assert_eq!(s["seed"], 3);
+    assert_eq!(s["data"].as_array().unwrap().len(), 2);
+    assert_eq!(s["compute"].as_array().unwrap().len(), 2);
+    let steps: Vec<u64> = s["compute"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["steps"].as_u64().unwrap())
+        .collect();
+    // Two epochs: 2 and 6 steps are 1 and 3 steps an epoch.
+    assert_eq!(steps, [2, 6]);
+    for (curve, name) in [("data", "trajectories-1"), ("compute", "steps-6")] {
+        let p = s[curve]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| p["run"].as_str().unwrap().ends_with(name))
+            .unwrap_or_else(|| panic!("{curve}: no {name}"));
+        in_range(&p["numbers"]["object_self"], 0.0, 1.0, name);
+        in_range(&p["numbers"]["transitive"], -1.0, 1.0, name);
+        let run = Path::new(p["run"].as_str().unwrap());
+        let lines = std::fs::read_to_string(run.join("metrics.jsonl")).unwrap();
+        let first: Value = serde_json::from_str(lines.lines().next().unwrap()).unwrap();
+        let want = if name == "steps-6" {
+            3
+        } else {
+            first["steps"].as_u64().unwrap()
+        };
+        assert_eq!(first["steps"].as_u64().unwrap(), want);
+    }
+    // One training trajectory per pair dataset: the run's normalization saw fewer frames.
+    let few = read(&out.join("runs/seed-3/scaling/trajectories-1/normalization.json"));
+    let all = read(&out.join("runs/seed-3/scaling/steps-6/normalization.json"));
+    assert!(few["frames"][0].as_u64().unwrap() < all["frames"][0].as_u64().unwrap());
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        md.contains("## Scaling") && md.contains("1 traj.") && md.contains("6 steps"),
+        "{md}"
+    );
+    png(&out.join("figures/scaling-data.png"));
+    png(&out.join("figures/scaling-compute.png"));
+    let again = ok(&reproduce(&preset, &out));
+    assert!(
+        !again.contains("train runs/seed-3/scaling/steps-2\n"),
+        "{again}"
+    );
+    // A scaling section asking for nothing is refused, naming it.
+    std::fs::write(
+        &preset,
+        text.replace("trajectories = [1, 2]\nsteps = [2, 6]", "trajectories = []"),
+    )
+    .unwrap();
+    let e = err_line(&reproduce(&preset, &tmp.path().join("other")));
+    assert!(e.contains("reproduce.scaling"), "{e}");
 }

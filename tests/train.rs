@@ -96,6 +96,34 @@ fn training_lowers_the_losses_and_aligns_pairs_beyond_an_untrained_model() {
     assert!(s.finished);
     assert_eq!(s.epochs.len(), 12);
     let (first, last) = (&s.epochs[0], s.epochs.last().unwrap());
+    // The latent diagnostics of every epoch: each sensor on training and validation frames,
+    // a KL that sums its per-dimension parts, at most d active units, reconstruction beside
+    // the training-mean predictor.
+    for m in &s.epochs {
+        let l = m.latent.as_ref().expect("diagnostics every epoch");
+        for per in [&l.train, &l.val] {
+            for (kind, d) in per.iter() {
+                let d = d
+                    .as_ref()
+                    .unwrap_or_else(|| panic!("{kind}: no diagnostics"));
+                assert!(d.frames >= 2);
+                assert_eq!(d.kl_per_dim.len(), cfg.model.latent_dim);
+                assert!((d.kl - d.kl_per_dim.iter().sum::<f64>()).abs() < 1e-9);
+                assert!(
+                    d.kl_per_dim.iter().all(|k| *k >= -1e-6),
+                    "{kind}: {:?}",
+                    d.kl_per_dim
+                );
+                assert!(d.active_units <= cfg.model.latent_dim);
+                assert!(d.recon_self.unwrap().is_finite() && d.recon_mean_predictor > 0.0);
+            }
+        }
+    }
+    let text = std::fs::read_to_string(run.join("metrics.jsonl")).unwrap();
+    assert!(
+        text.lines().all(|l| l.contains("\"active_units\"")),
+        "{text}"
+    );
     for m in &s.epochs {
         assert!(m.train_total.is_finite() && m.val_total.is_finite());
     }

@@ -107,6 +107,10 @@ impl Experiment {
             t.validate()
                 .with_context(|| format!("{}: [train]", path.display()))?;
         }
+        if let Some(s) = exp.reproduce.as_ref().and_then(|r| r.scaling.as_ref()) {
+            s.validate()
+                .with_context(|| format!("{}: [reproduce.scaling]", path.display()))?;
+        }
         if let Some(e) = &exp.evaluate {
             e.validate()
                 .with_context(|| format!("{}: [evaluate]", path.display()))?;

@@ -39,6 +39,15 @@ pub struct TrainConfig {
     /// At most this many training frames per sensor for the normalization statistics.
     #[serde(default = "norm_frames")]
     pub norm_frames: usize,
+    /// At most this many training trajectories per pair dataset, evenly spaced over the
+    /// manifest's order so that every mounting and object stays represented (default: all);
+    /// the data axis of the scaling curves.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub train_trajectories: Option<usize>,
+    /// Steps per epoch (default: one pass over the largest selected pair dataset); the
+    /// compute axis of the scaling curves.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub steps_per_epoch: Option<usize>,
     /// At most this many frames per sensor and split for the per-epoch latent diagnostics
     /// ([`diagnose`]); the training ones are a fixed, evenly spaced subset.
     #[serde(default = "diagnostic_frames")]
@@ -106,6 +115,11 @@ impl TrainConfig {
             bail!(
                 "fields `train.checkpoint_every`, `train.keep_checkpoints`, `train.norm_frames`: \
                  expected at least 1"
+            );
+        }
+        if self.train_trajectories == Some(0) || self.steps_per_epoch == Some(0) {
+            bail!(
+                "fields `train.train_trajectories`, `train.steps_per_epoch`: expected at least 1"
             );
         }
         if self.diagnostic_frames < 2 {

@@ -18,6 +18,7 @@
 mod figures;
 mod paper;
 mod report;
+mod scaling;
 mod stats;
 
 pub use crate::config::reproduce::ReproduceConfig;
@@ -221,89 +222,33 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
             jobs.push((seed, o, true));
         }
     }
+    let ctx = Stage {
+        out,
+        data_dir: &data_dir,
+        opts,
+        ecfg: &ecfg,
+    };
     for &(seed, o, transitive) in &jobs {
-        let run = run_dir(out, seed, o, transitive);
-        let label = run.strip_prefix(out).unwrap_or(&run).display().to_string();
-        let t = Instant::now();
-        if finished_training(&run) {
-            stages.record(format!("train {label}"), 0.0, true)?;
-            say(format!("train {label}: already finished"));
+        let mut cfg = train_cfg.clone();
+        cfg.loss.objective = o;
+        cfg.pairs = if transitive {
+            vec![PairDataset::De, PairDataset::Ef]
         } else {
-            let mut cfg = train_cfg.clone();
-            cfg.loss.objective = o;
-            cfg.pairs = if transitive {
-                vec![PairDataset::De, PairDataset::Ef]
-            } else {
-                PairDataset::ALL.to_vec()
-            };
-            cfg.validate()?;
-            // An evaluation of an earlier state of this run no longer holds.
-            let stale = eval::eval_dir(&run).join("evaluation.json");
-            if stale.exists() {
-                std::fs::remove_file(&stale)
-                    .with_context(|| format!("{}: cannot remove", stale.display()))?;
-            }
-            say(format!("train {label}"));
-            let s = crate::train::trainer::train(
-                &cfg,
-                seed,
-                &data_dir,
-                &run,
-                &TrainOptions {
-                    resume: true,
-                    stop_after: None,
-                    backend: opts.backend,
-                    progress: opts.progress,
-                },
-            )?;
-            if !s.finished {
-                bail!("{}: training stopped before its last epoch", run.display());
-            }
-            stages.record(format!("train {label}"), t.elapsed().as_secs_f64(), false)?;
-            say(format!("train {label}: {:.1} s", t.elapsed().as_secs_f64()));
-        }
+            PairDataset::ALL.to_vec()
+        };
+        ctx.train(&mut stages, &run_dir(out, seed, o, transitive), &cfg, seed)?;
     }
     let mut evals: BTreeMap<(u64, Objective, bool), RunEvaluation> = BTreeMap::new();
     for &(seed, o, transitive) in &jobs {
-        let run = run_dir(out, seed, o, transitive);
-        let label = run.strip_prefix(out).unwrap_or(&run).display().to_string();
-        let path = eval::eval_dir(&run).join("evaluation.json");
-        let t = Instant::now();
-        let done = path
-            .exists()
-            .then(|| eval::read_evaluation(&path).ok())
-            .flatten()
-            .filter(|e| e.config == ecfg);
-        let e = match done {
-            Some(e) => {
-                stages.record(format!("evaluate {label}"), 0.0, true)?;
-                say(format!("evaluate {label}: already finished"));
-                e
-            }
-            None => {
-                let e = eval::evaluate_run(
-                    &run,
-                    &ecfg,
-                    &EvalOptions {
-                        dataset: Some(data_dir.clone()),
-                        out: None,
-                        backend: Some(opts.backend),
-                    },
-                )?;
-                stages.record(
-                    format!("evaluate {label}"),
-                    t.elapsed().as_secs_f64(),
-                    false,
-                )?;
-                say(format!(
-                    "evaluate {label}: {:.1} s",
-                    t.elapsed().as_secs_f64()
-                ));
-                e
-            }
-        };
+        let e = ctx.evaluate(&mut stages, &run_dir(out, seed, o, transitive))?;
         evals.insert((seed, o, transitive), e);
     }
+
+    // The scaling curves, at the first seed.
+    let scaling = match &rcfg.scaling {
+        Some(sc) => Some(scaling::run(&ctx, &mut stages, sc, train_cfg, seeds[0])?),
+        None => None,
+    };
 
     // 4. The report.
     let t = Instant::now();
@@ -313,7 +258,11 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
         .map(|e| e.dataset_config_sha256.clone())
         .unwrap_or_default();
     let mut report = build_report(preset, &text, &dataset_sha, &seeds, &rcfg, &evals, out);
+    report.scaling = scaling;
     write_figures(&report, &rcfg, &seeds, &evals, out)?;
+    if let Some(sc) = &report.scaling {
+        scaling::figures(sc, &out.join("figures"))?;
+    }
     stages.record("report".into(), t.elapsed().as_secs_f64(), false)?;
     report.stages = stages.list;
     write_json(&out.join("report.json"), &report)?;
@@ -390,5 +339,108 @@ fn build_report(
         variants,
         checks,
         stages: Vec::new(),
+        scaling: None,
+    }
+}
+
+/// What every training and evaluation stage of one study shares.
+struct Stage<'a> {
+    out: &'a Path,
+    data_dir: &'a Path,
+    opts: &'a ReproduceOptions,
+    ecfg: &'a crate::eval::EvalConfig,
+}
+
+impl Stage<'_> {
+    fn say(&self, s: String) {
+        if self.opts.progress {
+            println!("{s}");
+        }
+    }
+
+    fn label(&self, run: &Path) -> String {
+        run.strip_prefix(self.out)
+            .unwrap_or(run)
+            .display()
+            .to_string()
+    }
+
+    /// Trains `cfg` at `seed` into `run` unless it has finished (resuming an interrupted
+    /// run); an evaluation of an earlier state of the run is dropped.
+    fn train(
+        &self,
+        stages: &mut Stages,
+        run: &Path,
+        cfg: &crate::train::TrainConfig,
+        seed: u64,
+    ) -> Result<()> {
+        let label = self.label(run);
+        let t = Instant::now();
+        if finished_training(run) {
+            stages.record(format!("train {label}"), 0.0, true)?;
+            self.say(format!("train {label}: already finished"));
+            return Ok(());
+        }
+        cfg.validate()?;
+        let stale = eval::eval_dir(run).join("evaluation.json");
+        if stale.exists() {
+            std::fs::remove_file(&stale)
+                .with_context(|| format!("{}: cannot remove", stale.display()))?;
+        }
+        self.say(format!("train {label}"));
+        let s = crate::train::trainer::train(
+            cfg,
+            seed,
+            self.data_dir,
+            run,
+            &TrainOptions {
+                resume: true,
+                stop_after: None,
+                backend: self.opts.backend,
+                progress: self.opts.progress,
+            },
+        )?;
+        if !s.finished {
+            bail!("{}: training stopped before its last epoch", run.display());
+        }
+        stages.record(format!("train {label}"), t.elapsed().as_secs_f64(), false)?;
+        self.say(format!("train {label}: {:.1} s", t.elapsed().as_secs_f64()));
+        Ok(())
+    }
+
+    /// The evaluation of `run`: the finished one if it has the same settings, else a new one.
+    fn evaluate(&self, stages: &mut Stages, run: &Path) -> Result<RunEvaluation> {
+        let label = self.label(run);
+        let path = eval::eval_dir(run).join("evaluation.json");
+        let t = Instant::now();
+        let done = path
+            .exists()
+            .then(|| eval::read_evaluation(&path).ok())
+            .flatten()
+            .filter(|e| &e.config == self.ecfg);
+        if let Some(e) = done {
+            stages.record(format!("evaluate {label}"), 0.0, true)?;
+            self.say(format!("evaluate {label}: already finished"));
+            return Ok(e);
+        }
+        let e = eval::evaluate_run(
+            run,
+            self.ecfg,
+            &EvalOptions {
+                dataset: Some(self.data_dir.to_path_buf()),
+                out: None,
+                backend: Some(self.opts.backend),
+            },
+        )?;
+        stages.record(
+            format!("evaluate {label}"),
+            t.elapsed().as_secs_f64(),
+            false,
+        )?;
+        self.say(format!(
+            "evaluate {label}: {:.1} s",
+            t.elapsed().as_secs_f64()
+        ));
+        Ok(e)
     }
 }

@@ -51,6 +51,9 @@ pub struct Report {
     pub checks: Vec<Check>,
     /// Stage wall times: this invocation's, and each stage's last run.
     pub stages: Vec<StageTime>,
+    /// The scaling curves, when the preset asks for them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scaling: Option<super::scaling::Scaling>,
 }
 
 /// Does the latent carry the contact: per-sensor KL, active units and self-reconstruction of
@@ -306,6 +309,9 @@ pub fn markdown(r: &Report) -> String {
         }
     }
     latent_section(&mut s, r);
+    if let Some(sc) = &r.scaling {
+        super::scaling::markdown(sc, &mut s);
+    }
     if !r.stages.is_empty() {
         let _ = writeln!(
             s,

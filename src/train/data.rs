@@ -162,6 +162,32 @@ impl TrainData {
         })
     }
 
+    /// Keeps the training frames of at most `n` training trajectories of each pair dataset,
+    /// evenly spaced over the manifest's order (so every mounting and object stays
+    /// represented); validation is untouched. A pair dataset left with fewer than two
+    /// training frames is an error.
+    pub fn limit_train_trajectories(&mut self, n: usize) -> Result<()> {
+        for p in &mut self.pairs {
+            let mut ids: Vec<usize> = p.train.iter().map(|f| f.trajectory).collect();
+            ids.dedup();
+            if ids.len() <= n {
+                continue;
+            }
+            let keep: std::collections::HashSet<usize> =
+                (0..n).map(|k| ids[k * ids.len() / n]).collect();
+            p.train.retain(|f| keep.contains(&f.trajectory));
+            if p.train.len() < 2 {
+                bail!(
+                    "pair dataset {}: {n} training trajectories hold {} contact frames; training \
+                     needs at least 2",
+                    p.pair.name(),
+                    p.train.len()
+                );
+            }
+        }
+        Ok(())
+    }
+
     /// The two aligned observations of a frame, in the pair dataset's sensor order
     /// ([`PairDataset::sensors`]), whichever finger each sensor was on.
     pub fn observations(&self, pair: PairDataset, f: FrameRef) -> [Observation; 2] {

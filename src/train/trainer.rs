@@ -458,7 +458,10 @@ pub fn train(
 ) -> Result<TrainSummary> {
     cfg.validate()?;
     let run = RunDir(out.to_path_buf());
-    let data = TrainData::open(dataset_dir, &cfg.pairs, cfg.model.daimon_resolution)?;
+    let mut data = TrainData::open(dataset_dir, &cfg.pairs, cfg.model.daimon_resolution)?;
+    if let Some(n) = cfg.train_trajectories {
+        data.limit_train_trajectories(n)?;
+    }
     let info = RunInfo {
         train: cfg.clone(),
         seed,
@@ -542,13 +545,14 @@ pub fn train(
 
     let b = cfg.batch_size;
     let sizes: Vec<usize> = data.pairs.iter().map(|p| b.min(p.train.len())).collect();
-    let steps = data
-        .pairs
-        .iter()
-        .zip(&sizes)
-        .map(|(p, &bp)| p.train.len() / bp)
-        .max()
-        .unwrap_or(1);
+    let steps = cfg.steps_per_epoch.unwrap_or_else(|| {
+        data.pairs
+            .iter()
+            .zip(&sizes)
+            .map(|(p, &bp)| p.train.len() / bp)
+            .max()
+            .unwrap_or(1)
+    });
     let end = opts.stop_after.unwrap_or(cfg.epochs).min(cfg.epochs);
     let bar = if opts.progress {
         let bar = indicatif::ProgressBar::new(((cfg.epochs) * steps) as u64);
