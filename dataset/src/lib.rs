@@ -33,30 +33,53 @@ pub use shard::{Shard, ShardData};
 pub use writer::DatasetWriter;
 
 /// What can be wrong with a dataset on disk: one line naming the file and what was expected.
+///
+/// Opaque, as urdf-rs's error is: its kind is private, so a new kind of failure is not a
+/// breaking change.
 #[derive(Debug, thiserror::Error)]
-pub enum DatasetError {
+#[error("{}: {what}", path.display())]
+pub struct DatasetError {
+    kind: Kind,
+    path: PathBuf,
+    what: String,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
     /// The manifest cannot be read or parsed.
-    #[error("{path}: {what}")]
-    Manifest {
-        /// The manifest file.
-        path: PathBuf,
-        /// What is wrong, naming the field.
-        what: String,
-    },
+    Manifest,
     /// A shard is missing, truncated or corrupted.
-    #[error("{path}: {what}")]
-    Shard {
-        /// The shard file.
-        path: PathBuf,
-        /// What is wrong.
-        what: String,
-    },
-    /// The output folder cannot be used.
-    #[error("{path}: {what}")]
-    Output {
-        /// The folder or file.
-        path: PathBuf,
-        /// What is wrong.
-        what: String,
-    },
+    Shard,
+    /// The output folder (or a file in it) cannot be used.
+    Output,
+}
+
+impl DatasetError {
+    pub(crate) fn manifest(path: impl Into<PathBuf>, what: impl Into<String>) -> Self {
+        Self::new(Kind::Manifest, path, what)
+    }
+    pub(crate) fn shard(path: impl Into<PathBuf>, what: impl Into<String>) -> Self {
+        Self::new(Kind::Shard, path, what)
+    }
+    pub(crate) fn output(path: impl Into<PathBuf>, what: impl Into<String>) -> Self {
+        Self::new(Kind::Output, path, what)
+    }
+    fn new(kind: Kind, path: impl Into<PathBuf>, what: impl Into<String>) -> Self {
+        Self {
+            kind,
+            path: path.into(),
+            what: what.into(),
+        }
+    }
+
+    /// The file or folder it is about.
+    pub fn path(&self) -> &std::path::Path {
+        &self.path
+    }
+
+    /// Whether a file that was to be read (the manifest or a shard) is missing, truncated
+    /// or malformed, as opposed to an output that cannot be written.
+    pub fn is_damaged_input(&self) -> bool {
+        self.kind != Kind::Output
+    }
 }

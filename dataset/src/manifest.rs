@@ -79,10 +79,8 @@ impl Manifest {
     pub fn write(&self, dir: &Path) -> Result<(), DatasetError> {
         let path = dir.join("manifest.json");
         let text = serde_json::to_string(self).expect("a manifest serializes");
-        crate::atomic::write(&path, text.as_bytes()).map_err(|e| DatasetError::Output {
-            path,
-            what: format!("cannot write: {e}"),
-        })
+        crate::atomic::write(&path, text.as_bytes())
+            .map_err(|e| DatasetError::output(path, format!("cannot write: {e}")))
     }
 }
 
@@ -99,10 +97,7 @@ impl Dataset {
     /// Opens `dir` and checks its manifest; errors name the file and the field.
     pub fn open(dir: &Path) -> Result<Self, DatasetError> {
         let path = dir.join("manifest.json");
-        let bad = |what: String| DatasetError::Manifest {
-            path: path.clone(),
-            what,
-        };
+        let bad = |what: String| DatasetError::manifest(path.clone(), what);
         let text = std::fs::read_to_string(&path).map_err(|e| bad(format!("cannot read: {e}")))?;
         let de = &mut serde_json::Deserializer::from_str(&text);
         let manifest: Manifest = serde_path_to_error::deserialize(de)

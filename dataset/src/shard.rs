@@ -175,10 +175,7 @@ pub fn serialize_columns(
 
 /// Serializes `d` and writes it to `path` atomically; returns the bytes written.
 pub fn write_shard(path: &Path, d: &ShardData) -> Result<u64, DatasetError> {
-    let out = |what: String| DatasetError::Output {
-        path: path.to_path_buf(),
-        what,
-    };
+    let out = |what: String| DatasetError::output(path.to_path_buf(), what);
     let bytes = serialize(d).map_err(|e| out(format!("cannot serialize: {e}")))?;
     crate::atomic::write(path, &bytes).map_err(|e| out(format!("cannot write: {e}")))?;
     Ok(bytes.len() as u64)
@@ -204,10 +201,7 @@ impl Shard {
         sensors: [SensorKind; 2],
         bytes: u64,
     ) -> Result<Self, DatasetError> {
-        let bad = |what: String| DatasetError::Shard {
-            path: path.to_path_buf(),
-            what,
-        };
+        let bad = |what: String| DatasetError::shard(path.to_path_buf(), what);
         let file = std::fs::File::open(path).map_err(|e| bad(format!("cannot open: {e}")))?;
         let len = file
             .metadata()
@@ -258,14 +252,14 @@ impl Shard {
     fn expect(&self, name: &str, dtype: Dtype, shape: &[usize]) -> Result<(), DatasetError> {
         match self.index.get(name) {
             Some((d, s, _)) if *d == dtype && s == shape => Ok(()),
-            Some((d, s, _)) => Err(DatasetError::Shard {
-                path: self.path.clone(),
-                what: format!("tensor `{name}`: expected {dtype:?} {shape:?}, found {d:?} {s:?}"),
-            }),
-            None => Err(DatasetError::Shard {
-                path: self.path.clone(),
-                what: format!("tensor `{name}` is missing"),
-            }),
+            Some((d, s, _)) => Err(DatasetError::shard(
+                self.path.clone(),
+                format!("tensor `{name}`: expected {dtype:?} {shape:?}, found {d:?} {s:?}"),
+            )),
+            None => Err(DatasetError::shard(
+                self.path.clone(),
+                format!("tensor `{name}` is missing"),
+            )),
         }
     }
 

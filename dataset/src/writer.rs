@@ -88,10 +88,7 @@ impl DatasetWriter {
         other_preset: impl FnOnce(&Manifest) -> String,
     ) -> Result<Self, DatasetError> {
         let config_sha256 = config_sha256(&config);
-        let out_err = |what: String| DatasetError::Output {
-            path: dir.to_path_buf(),
-            what,
-        };
+        let out_err = |what: String| DatasetError::output(dir.to_path_buf(), what);
         let manifest = if dir.join("manifest.json").exists() {
             let ds = crate::manifest::Dataset::open(dir)?;
             if ds.manifest.config_sha256 != config_sha256 {
@@ -199,14 +196,14 @@ impl DatasetWriter {
     ) -> Result<TrajectoryEntry, DatasetError> {
         let path = self.dir.join(shard_file(meta.id));
         if data.sensors != [meta.mounting.left, meta.mounting.right] {
-            return Err(DatasetError::Output {
+            return Err(DatasetError::output(
                 path,
-                what: format!(
+                format!(
                     "observations of {:?} for mounting {}",
                     data.sensors,
                     meta.mounting.label()
                 ),
-            });
+            ));
         }
         data.config_sha256 = self.manifest.config_sha256.clone();
         let bytes = write_shard(&path, &data)?;

@@ -128,14 +128,20 @@ fn a_finished_shard_is_kept_on_resume_and_a_damaged_one_is_not() {
         other.path().join(shard_file(0)),
     )
     .unwrap();
-    assert_eq!(writer(other.path(), "b").unwrap().existing(&meta(0, m), 3), None);
+    assert_eq!(
+        writer(other.path(), "b").unwrap().existing(&meta(0, m), 3),
+        None
+    );
     // A truncated file is not kept.
     let path = tmp.path().join(shard_file(0));
     let bytes = std::fs::read(&path).unwrap();
     std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
     assert_eq!(w.existing(&meta(0, m), 3), None);
     let err = Shard::open(&path, 3, [m.left, m.right], e.bytes).unwrap_err();
-    assert!(err.to_string().starts_with(&path.display().to_string()), "{err}");
+    assert!(
+        err.to_string().starts_with(&path.display().to_string()),
+        "{err}"
+    );
 }
 
 #[test]
@@ -145,7 +151,9 @@ fn what_an_interrupted_write_left_is_removed_and_another_preset_is_refused() {
     let w = writer(tmp.path(), "a").unwrap();
     let e = w.write_shard(&meta(0, m), data(m, 2)).unwrap();
     w.finish(vec![e]).unwrap();
-    let leftover = tmp.path().join("shards/.traj-000001.safetensors.x1y2z3.partial");
+    let leftover = tmp
+        .path()
+        .join("shards/.traj-000001.safetensors.x1y2z3.partial");
     std::fs::write(&leftover, b"half a shard").unwrap();
     let w = writer(tmp.path(), "a").unwrap();
     assert!(!leftover.exists());
@@ -184,18 +192,27 @@ fn a_bad_manifest_field_is_named() {
     for (from, to, field) in [
         ("\"split\":\"", "\"split\":\"x", "split"),
         ("\"pair\":\"D_DE\"", "\"pair\":\"D_EF\"", "disagree"),
-        ("\"shard\":\"shards/", "\"shard\":\"../", "inside the dataset"),
+        (
+            "\"shard\":\"shards/",
+            "\"shard\":\"../",
+            "inside the dataset",
+        ),
         ("tactx-paired-dataset/1", "tactx-paired-dataset/0", "format"),
     ] {
         std::fs::write(&path, text.replacen(from, to, 1)).unwrap();
         let err = Dataset::open(tmp.path()).unwrap_err().to_string();
-        assert!(err.contains("manifest.json") && err.contains(field), "{err}");
+        assert!(
+            err.contains("manifest.json") && err.contains(field),
+            "{err}"
+        );
     }
 }
 
 #[test]
 fn the_split_is_a_fraction_of_the_trajectories_and_fixed_by_seed_and_id() {
-    let val = (0..10_000).filter(|&id| split_of(3, id, 0.2) == Split::Val).count();
+    let val = (0..10_000)
+        .filter(|&id| split_of(3, id, 0.2) == Split::Val)
+        .count();
     assert!((1_800..2_200).contains(&val), "{val}");
     assert!((0..100).all(|id| split_of(3, id, 0.2) == split_of(3, id, 0.2)));
     assert!((0..100).any(|id| split_of(3, id, 0.5) != split_of(4, id, 0.5)));

@@ -50,10 +50,7 @@ fn read_some<R: Read>(
         {
             Ok(Some(0))
         }
-        Err(e) => Err(SourceError::Disconnected {
-            source_name: name.to_string(),
-            reason: e.to_string(),
-        }),
+        Err(e) => Err(SourceError::disconnected(name.to_string(), e.to_string())),
     }
 }
 
@@ -369,10 +366,7 @@ impl<R: Read + Send> TactileSource for FlexiTacDriver<R> {
                 }
             }
             if let Some(reason) = self.unreported.take() {
-                return Err(SourceError::Disconnected {
-                    source_name: self.name.clone(),
-                    reason,
-                });
+                return Err(SourceError::disconnected(self.name.clone(), reason));
             }
             if self.lost.is_some() {
                 return Ok(None);
@@ -384,9 +378,9 @@ impl<R: Read + Send> TactileSource for FlexiTacDriver<R> {
                     continue;
                 }
                 Ok(None) => self.lost = Some("end of stream".into()),
-                Err(SourceError::Disconnected { reason, .. }) => {
-                    self.lost = Some(reason.clone());
-                    self.unreported = Some(reason);
+                Err(e) => {
+                    self.lost = Some(e.reason().to_string());
+                    self.unreported = Some(e.reason().to_string());
                 }
             }
             // The stream ended: its last frame has no header after it to confirm it, and

@@ -3,8 +3,22 @@
 use std::path::PathBuf;
 
 /// A sensor parameter file that cannot be used: which file, which field, what was expected.
+/// Opaque, as urdf-rs's error is: its kind is private, so a new kind of failure is not a
+/// breaking change.
 #[derive(Debug, thiserror::Error)]
-pub enum ParamError {
+#[error(transparent)]
+pub struct ParamError(#[from] Kind);
+
+impl ParamError {
+    /// Whether the file could not be read at all (as opposed to read and found wrong).
+    pub fn is_unreadable(&self) -> bool {
+        matches!(self.0, Kind::Io { .. })
+    }
+}
+
+/// The kinds of [`ParamError`].
+#[derive(Debug, thiserror::Error)]
+pub(crate) enum Kind {
     /// The file could not be read.
     #[error("{path}: cannot read: {source}")]
     Io {

@@ -8,18 +8,22 @@ use crate::error::ParamError;
 
 /// Reads a TOML parameter file into `T`; unknown or mistyped fields name the file and field.
 pub fn load_toml<T: DeserializeOwned>(path: &Path) -> Result<T, ParamError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ParamError::Io {
-        path: path.to_path_buf(),
-        source,
+    let text = std::fs::read_to_string(path).map_err(|source| {
+        ParamError::from(crate::error::Kind::Io {
+            path: path.to_path_buf(),
+            source,
+        })
     })?;
     parse_toml(&text, path)
 }
 
 /// Parses TOML `text` that came from `origin` (used in messages).
 pub fn parse_toml<T: DeserializeOwned>(text: &str, origin: &Path) -> Result<T, ParamError> {
-    toml::from_str(text).map_err(|e| ParamError::Parse {
-        path: origin.to_path_buf(),
-        message: one_line(&e.to_string()),
+    toml::from_str(text).map_err(|e| {
+        ParamError::from(crate::error::Kind::Parse {
+            path: origin.to_path_buf(),
+            message: one_line(&e.to_string()),
+        })
     })
 }
 
@@ -59,12 +63,12 @@ impl Checker {
 
     fn fail(&mut self, field: &str, expected: String, got: String) {
         if self.error.is_none() {
-            self.error = Some(ParamError::OutOfRange {
+            self.error = Some(ParamError::from(crate::error::Kind::OutOfRange {
                 path: self.path.clone(),
                 field: field.into(),
                 expected,
                 got,
-            });
+            }));
         }
     }
 

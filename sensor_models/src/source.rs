@@ -37,17 +37,29 @@ pub enum Health {
     },
 }
 
-/// Why a source could not give a sample.
+/// Why a source could not give a sample: one line naming the source. Opaque, so a new kind
+/// of failure is not a breaking change for the sources other crates implement.
 #[derive(Debug, thiserror::Error)]
-pub enum SourceError {
-    /// The device disappeared or its stream failed mid-stream.
-    #[error("{source_name}: the device stopped answering: {reason}")]
-    Disconnected {
-        /// The source.
-        source_name: String,
-        /// What the operating system said.
-        reason: String,
-    },
+#[error("{source_name}: the device stopped answering: {reason}")]
+pub struct SourceError {
+    source_name: String,
+    reason: String,
+}
+
+impl SourceError {
+    /// The device behind `source_name` disappeared or its stream failed mid-stream, as
+    /// `reason` (what the operating system said) tells.
+    pub fn disconnected(source_name: impl Into<String>, reason: impl Into<String>) -> Self {
+        Self {
+            source_name: source_name.into(),
+            reason: reason.into(),
+        }
+    }
+
+    /// What the operating system said.
+    pub fn reason(&self) -> &str {
+        &self.reason
+    }
 }
 
 /// A stream of one sensor's observations.

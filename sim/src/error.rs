@@ -3,9 +3,23 @@
 
 use std::path::{Path, PathBuf};
 
-/// An error of the simulation crate. Its `Display` is one line.
+/// An error of the simulation crate. Its `Display` is one line naming the file (or config),
+/// the field and what was expected. Opaque, as urdf-rs's error is: its kind is private, so a
+/// new kind of failure is not a breaking change.
 #[derive(Debug, thiserror::Error)]
-pub enum SimError {
+#[error(transparent)]
+pub struct SimError(#[from] Kind);
+
+impl SimError {
+    /// Whether a file could not be read at all (as opposed to read and found wrong).
+    pub fn is_unreadable(&self) -> bool {
+        matches!(self.0, Kind::Io { .. })
+    }
+}
+
+/// The kinds of [`SimError`].
+#[derive(Debug, thiserror::Error)]
+pub(crate) enum Kind {
     /// A file could not be read.
     #[error("{}: cannot read: {reason}", path.display())]
     Io {
@@ -63,25 +77,25 @@ impl SimError {
         field: impl Into<String>,
         expected: impl Into<String>,
     ) -> Self {
-        SimError::Invalid {
+        SimError::from(Kind::Invalid {
             path: path.to_path_buf(),
             field: field.into(),
             expected: expected.into(),
-        }
+        })
     }
 
     pub(crate) fn config(field: impl Into<String>, expected: impl Into<String>) -> Self {
-        SimError::Config {
+        SimError::from(Kind::Config {
             field: field.into(),
             expected: expected.into(),
-        }
+        })
     }
 
     pub(crate) fn io(path: &Path, err: &std::io::Error) -> Self {
-        SimError::Io {
+        SimError::from(Kind::Io {
             path: path.to_path_buf(),
             reason: err.to_string(),
-        }
+        })
     }
 }
 

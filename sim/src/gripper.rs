@@ -31,7 +31,7 @@ use rapier3d::dynamics::MultibodyDofCoupling;
 use rapier3d::prelude::*;
 
 use crate::convert::{pose_from_rapier, pose_to_rapier, vec_to_rapier};
-use crate::error::SimError;
+use crate::error::{Kind, SimError};
 use crate::urdf::{CollisionShape, GripperModel, JointDesc, JointKind, PadNames};
 
 /// Which side of the gripper.
@@ -304,7 +304,7 @@ impl Gripper {
         arm.local_frame2 = pose_to_rapier(&frame);
         let mount = world
             .insert_multibody_joint(anchor, bodies[0], arm)
-            .ok_or_else(|| SimError::Scene("rapier refused the arm joint".into()))?;
+            .ok_or_else(|| SimError::from(Kind::Scene("rapier refused the arm joint".into())))?;
 
         let mut joints = Vec::with_capacity(model.joints.len());
         for (j, desc) in model.joints.iter().enumerate() {
@@ -313,7 +313,10 @@ impl Gripper {
             let h = world
                 .insert_multibody_joint(bodies[desc.parent], bodies[desc.child], data)
                 .ok_or_else(|| {
-                    SimError::Scene(format!("rapier refused joint \"{}\"", desc.name))
+                    SimError::from(Kind::Scene(format!(
+                        "rapier refused joint \"{}\"",
+                        desc.name
+                    )))
                 })?;
             joints.push(h);
         }

@@ -17,7 +17,7 @@ use sensor_models::Shape;
 use serde::{Deserialize, Serialize};
 
 use crate::convert::rpy;
-use crate::error::{SimError, one_line};
+use crate::error::{Kind, SimError, one_line};
 
 /// Meridians of the ellipsoid's sampled convex hull.
 pub const ELLIPSOID_MERIDIANS: usize = 20;
@@ -76,10 +76,10 @@ impl Indentor {
         let y_to_z = Pose::from_rotation(Rotation::from_rotation_x(std::f32::consts::FRAC_PI_2));
         let hull = |points: Vec<Vector>| {
             ColliderBuilder::convex_hull(&points).ok_or_else(|| {
-                SimError::Scene(format!(
+                SimError::from(Kind::Scene(format!(
                     "indentor \"{}\": its convex hull is degenerate",
                     self.name
-                ))
+                )))
             })
         };
         let builder = match &self.shape {
@@ -163,14 +163,14 @@ impl IndentorCatalogue {
             let line = e
                 .span()
                 .map(|s| text[..s.start.min(text.len())].lines().count().max(1));
-            SimError::Parse {
+            SimError::from(Kind::Parse {
                 path: path.to_path_buf(),
                 format: "TOML",
                 reason: match line {
                     Some(l) => format!("line {l}: {}", one_line(e.message())),
                     None => one_line(e.message()),
                 },
-            }
+            })
         })?;
         let mut seen = HashSet::new();
         for (i, ind) in file.indentor.iter().enumerate() {
@@ -230,10 +230,12 @@ impl IndentorCatalogue {
         self.indentors
             .iter()
             .find(|i| i.name == name)
-            .ok_or_else(|| SimError::UnknownIndentor {
-                path: self.path.clone(),
-                name: name.to_string(),
-                known: self.names().map(str::to_string).collect(),
+            .ok_or_else(|| {
+                SimError::from(Kind::UnknownIndentor {
+                    path: self.path.clone(),
+                    name: name.to_string(),
+                    known: self.names().map(str::to_string).collect(),
+                })
             })
     }
 

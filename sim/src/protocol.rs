@@ -23,7 +23,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::error::SimError;
+use crate::error::{Kind, SimError};
 use crate::gripper::{Gripper, Side};
 use crate::indentor::{Indentor, IndentorCatalogue};
 use crate::pad_contact::{ContactTracker, pad_force};
@@ -392,13 +392,13 @@ pub fn simulate_trajectory(
     let half_width = indentor.reach(&rotation, &Vector3::z());
     let (lo, hi) = gripper.grip_range();
     let q_touch = gripper.grip_for_opening(2.0 * half_width).ok_or_else(|| {
-        SimError::Scene(format!(
+        SimError::from(Kind::Scene(format!(
             "indentor \"{}\" is {:.1} mm across the grasp axis, outside the gripper's opening range {:.1}-{:.1} mm",
             indentor.name,
             2e3 * half_width,
             1e3 * gripper.opening(lo),
             1e3 * gripper.opening(hi)
-        ))
+        )))
     })?;
     let q_start = gripper
         .grip_for_opening(2.0 * (half_width + cfg.approach_gap))

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 
 use crate::convert::rpy;
-use crate::error::{SimError, one_line};
+use crate::error::{Kind, SimError, one_line};
 
 /// The names of the links that carry the sensor pads.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -205,10 +205,12 @@ impl GripperModel {
 
     /// Reads a URDF held in `text`; `path` is only used to name it in errors.
     pub fn from_str(path: &Path, text: &str, pads: &PadNames) -> Result<Self, SimError> {
-        let robot = urdf_rs::read_from_string(text).map_err(|e| SimError::Parse {
-            path: path.to_path_buf(),
-            format: "URDF",
-            reason: one_line(&e.to_string()),
+        let robot = urdf_rs::read_from_string(text).map_err(|e| {
+            SimError::from(Kind::Parse {
+                path: path.to_path_buf(),
+                format: "URDF",
+                reason: one_line(&e.to_string()),
+            })
         })?;
         Builder {
             path,

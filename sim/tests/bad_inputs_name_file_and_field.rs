@@ -2,9 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use sim::{
-    Gripper, GripperModel, IndentorCatalogue, PadNames, ProtocolConfig, SimError, Simulator,
-};
+use sim::{Gripper, GripperModel, IndentorCatalogue, PadNames, ProtocolConfig, Simulator};
 
 fn asset(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -32,7 +30,7 @@ fn urdf_error(text: &str) -> String {
 #[test]
 fn a_missing_urdf_names_its_path() {
     let err = Gripper::load(Path::new("/no/such/hand.urdf")).unwrap_err();
-    assert!(matches!(err, SimError::Io { .. }));
+    assert!(err.is_unreadable());
     assert!(
         err.to_string()
             .starts_with("/no/such/hand.urdf: cannot read"),

@@ -212,9 +212,8 @@ impl sensor_models::TactileSource for SimulatedFinger<'_> {
                 self.episode,
                 0,
             )
-            .map_err(|e| sensor_models::SourceError::Disconnected {
-                source_name: self.name.clone(),
-                reason: e.to_string(),
+            .map_err(|e| {
+                sensor_models::SourceError::disconnected(self.name.clone(), e.to_string())
             })?;
             self.queue.extend(obs);
             self.episode += 1;

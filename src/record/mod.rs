@@ -539,10 +539,10 @@ mod tests {
                     self.t = s.time_s;
                     Ok(Some(s))
                 }
-                None if self.fails => Err(sensor_models::SourceError::Disconnected {
-                    source_name: "/dev/ttyACM0".into(),
-                    reason: "No such device".into(),
-                }),
+                None if self.fails => Err(sensor_models::SourceError::disconnected(
+                    "/dev/ttyACM0",
+                    "No such device",
+                )),
                 None => {
                     std::thread::sleep(Duration::from_millis(5));
                     self.t += 0.1;
