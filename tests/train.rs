@@ -365,7 +365,10 @@ fn train_and_encode_from_the_command_line() {
     let e = err_line(&train(&[]));
     assert!(e.contains("--resume"), "{e}");
     let e = err_line(&train(&["--pairs", "D_XY"]));
-    assert!(e.contains("unknown pair dataset"), "{e}");
+    assert!(
+        e.contains("D_XY") && e.contains("possible values: D_DE, D_EF, D_FD"),
+        "{e}"
+    );
 
     // A preset without [train], and one with a bad field: one line each, naming it.
     let bare = tmp.path().join("bare.toml");

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
+use clap::builder::TypedValueParser as _;
 
 use super::{AssetArgs, global_threads};
 use crate::config::train::Objective;
@@ -31,7 +32,12 @@ pub struct TrainArgs {
     #[arg(long, value_enum)]
     objective: Option<Objective>,
     /// Pair datasets to train on, overriding `train.pairs` (e.g. D_DE,D_EF).
-    #[arg(long, value_delimiter = ',')]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_parser = clap::builder::PossibleValuesParser::new(PairDataset::ALL.map(|p| p.name()))
+            .map(|s| s.parse::<PairDataset>().expect("one of the possible values"))
+    )]
     pairs: Option<Vec<PairDataset>>,
     /// Epochs, overriding `train.epochs`.
     #[arg(long)]

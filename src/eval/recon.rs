@@ -327,3 +327,88 @@ pub fn reconstruct(
         missing,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::train::checkpoint::tests::tiny;
+    use sensor_models::{EFleshObservation, FlexiTacObservation, Observation};
+
+    fn norm() -> Normalization {
+        Normalization {
+            daimon_mean: [0.01, 0.002, -0.001],
+            daimon_std: [0.02, 0.01, 0.03],
+            eflesh_mean: std::array::from_fn(|c| c as f32 * 3.0),
+            eflesh_std: std::array::from_fn(|c| 10.0 + c as f32),
+            flexitac_mean: 0.1,
+            flexitac_std: 0.2,
+            frames: [1, 1, 1],
+        }
+    }
+
+    #[test]
+    fn an_image_undoes_the_normalization_in_the_sensors_layout() {
+        let n = norm();
+        let field: [f32; 15] = std::array::from_fn(|c| 100.0 - 13.0 * c as f32);
+        let e = Observation::EFlesh(EFleshObservation { field_ut: field });
+        let img = image(
+            SensorKind::EFlesh,
+            &normalized(SensorKind::EFlesh, &e, &n, 28),
+            &n,
+            28,
+        );
+        assert_eq!((img.width, img.height, img.unit.as_str()), (5, 3, "uT"));
+        // Row r is component r (x, y, z), column m magnetometer m: value (3 m + r).
+        for (r, m) in [(0, 0), (1, 0), (2, 4), (0, 3)] {
+            let got = img.values[r * 5 + m];
+            assert!((got - field[3 * m + r]).abs() < 1e-3, "({r}, {m}): {got}");
+        }
+        let pressure: Vec<f32> = (0..192).map(|k| (k % 13) as f32 / 13.0).collect();
+        let f = Observation::FlexiTac(FlexiTacObservation {
+            raw: vec![0; 192],
+            pressure: pressure.clone(),
+        });
+        let img = image(
+            SensorKind::FlexiTac,
+            &normalized(SensorKind::FlexiTac, &f, &n, 28),
+            &n,
+            28,
+        );
+        assert_eq!((img.width, img.height), (16, 12));
+        for (a, b) in img.values.iter().zip(&pressure) {
+            assert!((a - b).abs() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn decoding_gives_one_flat_row_per_latent_of_the_inputs_size() {
+        let device = Device::flex();
+        let cfg = tiny();
+        device.seed(2);
+        let model = cfg.init(&device);
+        let z: Vec<Vec<f32>> = (0..BATCH + 3)
+            .map(|k| {
+                (0..cfg.latent_dim)
+                    .map(|d| ((k + d) % 5) as f32 - 2.0)
+                    .collect()
+            })
+            .collect();
+        let refs: Vec<&[f32]> = z.iter().map(|r| r.as_slice()).collect();
+        for kind in SensorKind::ALL {
+            let rows = decode(&model, kind, &refs, &device);
+            let len: usize = cfg.input_shape(kind).iter().product();
+            assert_eq!(
+                rows.len(),
+                z.len(),
+                "{kind}: batches of {BATCH} and a remainder"
+            );
+            assert!(
+                rows.iter()
+                    .all(|r| r.len() == len && r.iter().all(|v| v.is_finite()))
+            );
+            // The same latent decodes to the same row in any batch.
+            let alone = &decode(&model, kind, &refs[..1], &device)[0];
+            assert!(rows[0].iter().zip(alone).all(|(a, b)| (a - b).abs() < 1e-4));
+        }
+    }
+}
