@@ -70,7 +70,7 @@ pub(super) fn latent_section(s: &mut String, r: &Report) {
         s,
         "\n## Does the latent carry the contact? (validation, per sensor D / E / F)\n\n\
          | variant | KL (nats, summed over the latent) | active units | self-recon of g(mu) | \
-         training-mean predictor |\n|---|---|---|---|---|"
+         training-mean predictor | training-median predictor |\n|---|---|---|---|---|---|"
     );
     let three = |st: &[Stat; 3]| {
         st.iter()
@@ -87,20 +87,22 @@ pub(super) fn latent_section(s: &mut String, r: &Report) {
     for v in &r.variants {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} |",
             v.objective.name(),
             three(&v.summary.latent_kl),
             units(&v.summary.active_units),
             three(&v.summary.latent_recon_self),
-            three(&v.summary.latent_recon_mean)
+            three(&v.summary.latent_recon_mean),
+            three(&v.summary.latent_recon_median)
         );
     }
     let _ = writeln!(
         s,
         "\nA KL of a few tenths of a nat, no active unit (Burda et al.'s criterion: the \
          posterior mean's variance over the data above 0.01) and a reconstruction no better \
-         than the per-element training mean mean the posterior has collapsed: the decoders \
-         see prior noise and output the mean."
+         than a per-element constant mean the posterior has collapsed: the decoders see prior \
+         noise and output a constant. Under the L1 loss the best constant is the per-element \
+         median, well below the mean for sparse signals (FlexiTac)."
     );
 }
 

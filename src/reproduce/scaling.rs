@@ -194,8 +194,9 @@ pub(super) fn markdown(s: &Scaling, out: &mut String) {
         let _ = writeln!(
             out,
             "{head}:\n\n| point | steps | objects self | objects cross | sensor probe | D-F \
-             cosine via E | self-recon | training-mean predictor | KL D / E / F (nats) | \
-             active units D / E / F |\n|---|---|---|---|---|---|---|---|---|---|"
+             cosine via E | self-recon of g(mu) D / E / F | training-median predictor D / E \
+             / F | KL D / E / F (nats) | active units D / E / F |\n|---|---|---|---|---|---|---|\
+             ---|---|---|"
         );
         for p in points {
             let h = &p.numbers;
@@ -214,8 +215,8 @@ pub(super) fn markdown(s: &Scaling, out: &mut String) {
                 pct(h.object_cross),
                 pct(h.sensor_probe),
                 num(h.transitive),
-                num(h.recon_self),
-                num(h.recon_mean_predictor),
+                three(&h.latent_recon_self, &|x| format!("{x:.3}")),
+                three(&h.latent_recon_median, &|x| format!("{x:.3}")),
                 three(&h.latent_kl, &|x| format!("{x:.2}")),
                 three(&h.active_units, &|x| format!("{x:.0}")),
             );

@@ -80,6 +80,9 @@ pub struct Headline {
     /// Per sensor: L1 of predicting every element's training mean on the same frames.
     #[serde(default)]
     pub latent_recon_mean: [Option<f64>; 3],
+    /// Per sensor: L1 of predicting every element's training median on the same frames.
+    #[serde(default)]
+    pub latent_recon_median: [Option<f64>; 3],
 }
 
 pub(super) fn headline(
@@ -122,6 +125,7 @@ pub(super) fn headline(
         active_units: per_sensor(full, |d| Some(d.active_units as f64)),
         latent_recon_self: per_sensor(full, |d| d.recon_self),
         latent_recon_mean: per_sensor(full, |d| Some(d.recon_mean_predictor)),
+        latent_recon_median: per_sensor(full, |d| Some(d.recon_median_predictor)),
     }
 }
 
@@ -168,6 +172,9 @@ pub struct Summary {
     /// Per sensor: the training-mean predictor on the same frames.
     #[serde(default)]
     pub latent_recon_mean: [Stat; 3],
+    /// Per sensor: the training-median predictor on the same frames.
+    #[serde(default)]
+    pub latent_recon_median: [Stat; 3],
 }
 
 pub(super) fn summary(h: &[Headline]) -> Summary {
@@ -186,6 +193,8 @@ pub(super) fn summary(h: &[Headline]) -> Summary {
         active_units: [0, 1, 2].map(|k| Stat::of(h.iter().map(|x| x.active_units[k]))),
         latent_recon_self: [0, 1, 2].map(|k| Stat::of(h.iter().map(|x| x.latent_recon_self[k]))),
         latent_recon_mean: [0, 1, 2].map(|k| Stat::of(h.iter().map(|x| x.latent_recon_mean[k]))),
+        latent_recon_median: [0, 1, 2]
+            .map(|k| Stat::of(h.iter().map(|x| x.latent_recon_median[k]))),
     }
 }
 

@@ -90,6 +90,10 @@ pub struct SensorDiagnostics {
     pub recon_self: Option<f64>,
     /// L1 of predicting every element's training mean.
     pub recon_mean_predictor: f64,
+    /// L1 of predicting every element's training median: the best a decoder that ignores
+    /// its latent can do under an L1 loss (for sparse signals well below the mean's).
+    #[serde(default)]
+    pub recon_median_predictor: f64,
 }
 
 /// Diagnostics of every sensor on the training subset and on validation.
@@ -108,7 +112,7 @@ pub fn summarize(
     log_var: &[f32],
     d: usize,
     recon_self: Option<f64>,
-    recon_mean_predictor: f64,
+    [recon_mean_predictor, recon_median_predictor]: [f64; 2],
 ) -> SensorDiagnostics {
     let n = mu.len() / d.max(1);
     let nf = n.max(1) as f64;
@@ -150,6 +154,7 @@ pub fn summarize(
         sigma2: sigma2 / (nf * d.max(1) as f64),
         recon_self,
         recon_mean_predictor,
+        recon_median_predictor,
     }
 }
 
@@ -157,9 +162,31 @@ pub fn summarize(
 pub struct Diagnoser {
     /// Per split (train, val) and sensor (D, E, F): the frames, with their pair dataset.
     frames: [[Vec<(PairDataset, FrameRef)>; 3]; 2],
-    /// Per sensor: the training mean of every normalized input element.
-    mean: [Vec<f32>; 3],
+    /// Per sensor: the training mean and median of every normalized input element.
+    constants: [[Vec<f32>; 2]; 3],
     batch: usize,
+}
+
+/// The mean and the median of every element over the rows `xs` (all of one length).
+fn element_mean_and_median(xs: &[Vec<f32>]) -> [Vec<f32>; 2] {
+    let len = xs.first().map_or(0, Vec::len);
+    let n = xs.len().max(1);
+    let mut mean = vec![0f32; len];
+    let mut median = vec![0f32; len];
+    let mut column = Vec::with_capacity(xs.len());
+    for e in 0..len {
+        column.clear();
+        column.extend(xs.iter().map(|x| x[e]));
+        mean[e] = (column.iter().map(|v| *v as f64).sum::<f64>() / n as f64) as f32;
+        column.sort_by(f32::total_cmp);
+        let m = column.len();
+        median[e] = if m % 2 == 1 {
+            column[m / 2]
+        } else {
+            0.5 * (column[m / 2 - 1] + column[m / 2])
+        };
+    }
+    [mean, median]
 }
 
 /// At most `max` evenly spaced items of `v`.
@@ -187,29 +214,24 @@ impl Diagnoser {
                 frames[s][k] = evenly(&all[k], max_frames);
             }
         }
-        let mean = SensorKind::ALL.map(|kind| {
+        let constants = SensorKind::ALL.map(|kind| {
             let list = &frames[0][sensor_index(kind)];
-            let mut acc: Vec<f64> = Vec::new();
-            for &(pair, f) in list {
-                let x = normalized(
-                    kind,
-                    &data.observation(kind, pair, f),
-                    norm,
-                    data.daimon_resolution,
-                );
-                if acc.is_empty() {
-                    acc = vec![0.0; x.len()];
-                }
-                for (a, v) in acc.iter_mut().zip(&x) {
-                    *a += *v as f64;
-                }
-            }
-            let n = list.len().max(1) as f64;
-            acc.into_iter().map(|a| (a / n) as f32).collect()
+            let xs: Vec<Vec<f32>> = list
+                .iter()
+                .map(|&(pair, f)| {
+                    normalized(
+                        kind,
+                        &data.observation(kind, pair, f),
+                        norm,
+                        data.daimon_resolution,
+                    )
+                })
+                .collect();
+            element_mean_and_median(&xs)
         });
         Self {
             frames,
-            mean,
+            constants,
             batch: batch.max(1),
         }
     }
@@ -235,9 +257,10 @@ impl Diagnoser {
                 return None;
             }
             let branch = model.branch(kind);
-            let mean = &self.mean[sensor_index(kind)];
+            let [mean, median] = &self.constants[sensor_index(kind)];
             let (mut mu, mut log_var) = (Vec::new(), Vec::new());
-            let (mut err_self, mut err_mean, mut elements) = (0.0f64, 0.0f64, 0usize);
+            let (mut err_self, mut elements) = (0.0f64, 0usize);
+            let mut err_const = [0.0f64; 2];
             let mut d = 0;
             for chunk in list.chunks(self.batch) {
                 let xs: Vec<Vec<f32>> = chunk
@@ -252,11 +275,13 @@ impl Diagnoser {
                     })
                     .collect();
                 for x in &xs {
-                    err_mean += x
-                        .iter()
-                        .zip(mean)
-                        .map(|(a, b)| (a - b).abs() as f64)
-                        .sum::<f64>();
+                    for (err, c) in err_const.iter_mut().zip([mean, median]) {
+                        *err += x
+                            .iter()
+                            .zip(c)
+                            .map(|(a, b)| (a - b).abs() as f64)
+                            .sum::<f64>();
+                    }
                     elements += x.len();
                 }
                 let flat: Vec<f32> = xs.iter().flatten().copied().collect();
@@ -283,7 +308,7 @@ impl Diagnoser {
                 &log_var,
                 d,
                 decode.then_some(err_self / e),
-                err_mean / e,
+                err_const.map(|v| v / e),
             ))
         })
     }
@@ -312,7 +337,10 @@ pub fn sensor_lines(split: &str, per: &PerSensor<Option<SensorDiagnostics>>) -> 
         .filter_map(|(kind, d)| {
             let d = d.as_ref()?;
             let recon = match d.recon_self {
-                Some(r) => format!("  self-recon {r:.3} vs mean {:.3}", d.recon_mean_predictor),
+                Some(r) => format!(
+                    "  self-recon {r:.3} vs mean {:.3}, median {:.3}",
+                    d.recon_mean_predictor, d.recon_median_predictor
+                ),
                 None => String::new(),
             };
             Some(format!(
@@ -338,7 +366,7 @@ mod tests {
         // dim 1: mu = 0.05 constant (inactive), sigma^2 = e^-1 (log_var -1).
         let mu = [-1.0, 0.05, 1.0, 0.05, -1.0, 0.05, 1.0, 0.05];
         let lv = [0.0, -1.0, 0.0, -1.0, 0.0, -1.0, 0.0, -1.0];
-        let d = summarize(&mu, &lv, 2, Some(0.3), 0.6);
+        let d = summarize(&mu, &lv, 2, Some(0.3), [0.6, 0.5]);
         assert_eq!(d.frames, 4);
         let kl0 = 0.5 * (1.0 + 1.0 - 0.0 - 1.0);
         let kl1 = 0.5 * (0.0025 + (-1f64).exp() + 1.0 - 1.0);
@@ -357,10 +385,26 @@ mod tests {
     fn the_prior_itself_has_no_kl_and_no_active_unit() {
         let mu = [0.0f32; 12];
         let lv = [0.0f32; 12];
-        let d = summarize(&mu, &lv, 3, None, 1.0);
+        let d = summarize(&mu, &lv, 3, None, [1.0, 1.0]);
         assert_eq!(d.kl, 0.0);
         assert_eq!(d.active_units, 0);
         assert_eq!(d.sigma2, 1.0);
+    }
+
+    #[test]
+    fn the_constant_predictors_are_each_elements_mean_and_median() {
+        // A sparse element (mostly 0, one large value): the median stays at 0.
+        let xs = vec![
+            vec![0.0, 1.0],
+            vec![0.0, 2.0],
+            vec![9.0, 4.0],
+            vec![0.0, 3.0],
+        ];
+        let [mean, median] = element_mean_and_median(&xs);
+        assert_eq!(mean, vec![2.25, 2.5]);
+        assert_eq!(median, vec![0.0, 2.5]);
+        let [_, odd] = element_mean_and_median(&xs[..3]);
+        assert_eq!(odd, vec![0.0, 2.0]);
     }
 
     #[test]
