@@ -167,6 +167,26 @@ pub struct Diagnoser {
     batch: usize,
 }
 
+/// The normalized inputs of sensor `kind` at `frames`, flat, one row each.
+fn inputs_of(
+    data: &TrainData,
+    norm: &Normalization,
+    kind: SensorKind,
+    frames: &[(PairDataset, FrameRef)],
+) -> Vec<Vec<f32>> {
+    frames
+        .iter()
+        .map(|&(pair, f)| {
+            normalized(
+                kind,
+                &data.observation(kind, pair, f),
+                norm,
+                data.daimon_resolution,
+            )
+        })
+        .collect()
+}
+
 /// The mean and the median of every element over the rows `xs` (all of one length).
 fn element_mean_and_median(xs: &[Vec<f32>]) -> [Vec<f32>; 2] {
     let len = xs.first().map_or(0, Vec::len);
@@ -216,18 +236,7 @@ impl Diagnoser {
         }
         let constants = SensorKind::ALL.map(|kind| {
             let list = &frames[0][sensor_index(kind)];
-            let xs: Vec<Vec<f32>> = list
-                .iter()
-                .map(|&(pair, f)| {
-                    normalized(
-                        kind,
-                        &data.observation(kind, pair, f),
-                        norm,
-                        data.daimon_resolution,
-                    )
-                })
-                .collect();
-            element_mean_and_median(&xs)
+            element_mean_and_median(&inputs_of(data, norm, kind, list))
         });
         Self {
             frames,
@@ -263,17 +272,7 @@ impl Diagnoser {
             let mut err_const = [0.0f64; 2];
             let mut d = 0;
             for chunk in list.chunks(self.batch) {
-                let xs: Vec<Vec<f32>> = chunk
-                    .iter()
-                    .map(|&(pair, f)| {
-                        normalized(
-                            kind,
-                            &data.observation(kind, pair, f),
-                            norm,
-                            data.daimon_resolution,
-                        )
-                    })
-                    .collect();
+                let xs = inputs_of(data, norm, kind, chunk);
                 for x in &xs {
                     for (err, c) in err_const.iter_mut().zip([mean, median]) {
                         *err += x
