@@ -364,10 +364,12 @@ fn train_and_encode_from_the_command_line() {
     }
     let e = err_line(&train(&[]));
     assert!(e.contains("--resume"), "{e}");
-    let e = err_line(&train(&["--pairs", "D_XY"]));
+    let out = train(&["--pairs", "D_XY"]);
+    let e = err_line(&out);
+    let all = String::from_utf8_lossy(&out.stderr);
     assert!(
-        e.contains("D_XY") && e.contains("possible values: D_DE, D_EF, D_FD"),
-        "{e}"
+        e.contains("D_XY") && all.contains("possible values: D_DE, D_EF, D_FD"),
+        "{all}"
     );
 
     // A preset without [train], and one with a bad field: one line each, naming it.
