@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
+#[cfg(feature = "rerun")]
 use sensor_models::SensorParams;
 
 use super::AssetArgs;

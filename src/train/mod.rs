@@ -16,6 +16,7 @@ pub mod diagnose;
 pub mod encode;
 pub mod loss;
 pub mod model;
+pub mod progress;
 pub mod trainer;
 
 use std::path::Path;
