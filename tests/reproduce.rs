@@ -334,25 +334,29 @@ fn scaling_curves_train_each_point_and_land_in_the_report() {
         .collect();
     // Two epochs: 2 and 6 steps are 1 and 3 steps an epoch.
     assert_eq!(steps, [2, 6]);
-    for (curve, name) in [("data", "trajectories-1"), ("compute", "steps-6")] {
-        let p = s[curve]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|p| p["run"].as_str().unwrap().ends_with(name))
-            .unwrap_or_else(|| panic!("{curve}: no {name}"));
-        in_range(&p["numbers"]["object_self"], 0.0, 1.0, name);
-        in_range(&p["numbers"]["transitive"], -1.0, 1.0, name);
-        let run = Path::new(p["run"].as_str().unwrap());
-        let lines = std::fs::read_to_string(run.join("metrics.jsonl")).unwrap();
-        let first: Value = serde_json::from_str(lines.lines().next().unwrap()).unwrap();
-        let want = if name == "steps-6" {
-            3
-        } else {
-            first["steps"].as_u64().unwrap()
-        };
-        assert_eq!(first["steps"].as_u64().unwrap(), want);
+    // Every run took the steps its point states, over two epochs: 3 an epoch for steps-6,
+    // and the preset's full-data pass for both points of the data curve alike.
+    let mut data_steps = Vec::new();
+    for curve in ["data", "compute"] {
+        for p in s[curve].as_array().unwrap() {
+            let name = p["run"].as_str().unwrap();
+            in_range(&p["numbers"]["object_self"], 0.0, 1.0, name);
+            in_range(&p["numbers"]["transitive"], -1.0, 1.0, name);
+            let lines = std::fs::read_to_string(Path::new(name).join("metrics.jsonl")).unwrap();
+            assert_eq!(lines.lines().count(), 2, "{name}");
+            for line in lines.lines() {
+                let m: Value = serde_json::from_str(line).unwrap();
+                assert_eq!(
+                    2 * m["steps"].as_u64().unwrap(),
+                    p["steps"].as_u64().unwrap()
+                );
+            }
+            if curve == "data" {
+                data_steps.push(p["steps"].as_u64().unwrap());
+            }
+        }
     }
+    assert!(data_steps.len() == 2 && data_steps[0] == data_steps[1] && data_steps[0] >= 2);
     // One training trajectory per pair dataset: the run's normalization saw fewer frames.
     let few = read(&out.join("runs/seed-3/scaling/trajectories-1/normalization.json"));
     let all = read(&out.join("runs/seed-3/scaling/steps-6/normalization.json"));

@@ -161,16 +161,17 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
     if seeds.is_empty() {
         bail!("no training seed given");
     }
-    let say = |s: String| {
-        if opts.progress {
-            println!("{s}");
-        }
-    };
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
     let mut stages = Stages::open(out);
 
     // 1. The dataset.
     let data_dir = out.join("dataset");
+    let ctx = Stage {
+        out,
+        data_dir: &data_dir,
+        opts,
+        ecfg: &ecfg,
+    };
     let t = Instant::now();
     if data_dir.join("manifest.json").exists() {
         let ds = crate::dataset::manifest::Dataset::open(&data_dir)?;
@@ -182,7 +183,7 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
             );
         }
         stages.record("generate".into(), 0.0, true)?;
-        say(format!("generate: {} already finished", data_dir.display()));
+        ctx.say(format!("generate: {} already finished", data_dir.display()));
     } else {
         let sim = sim::Simulator::load(&opts.assets.gripper(), &opts.assets.indentors())?;
         let sensors = crate::sensors::SensorSet::load(&opts.assets.sensors())?;
@@ -209,7 +210,7 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
             print!("{}", crate::dataset::generate::summary(&m));
         }
         stages.record("generate".into(), t.elapsed().as_secs_f64(), false)?;
-        say(format!("generate: {:.1} s", t.elapsed().as_secs_f64()));
+        ctx.say(format!("generate: {:.1} s", t.elapsed().as_secs_f64()));
     }
 
     // 2. Training runs, then 3. their evaluations.
@@ -222,12 +223,6 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
             jobs.push((seed, o, true));
         }
     }
-    let ctx = Stage {
-        out,
-        data_dir: &data_dir,
-        opts,
-        ecfg: &ecfg,
-    };
     for &(seed, o, transitive) in &jobs {
         let mut cfg = train_cfg.clone();
         cfg.loss.objective = o;

@@ -56,20 +56,11 @@ pub(super) fn run(
     cfg.loss.objective = sc.variant;
     cfg.pairs = PairDataset::ALL.to_vec();
     let data = TrainData::open(ctx.data_dir, &cfg.pairs, cfg.model.daimon_resolution)?;
-    let full_steps = data
-        .pairs
-        .iter()
-        .map(|p| p.train.len() / cfg.batch_size.min(p.train.len()))
-        .max()
-        .unwrap_or(1);
+    let full_steps = data.step_plan(cfg.batch_size).1;
     let available = data
         .pairs
         .iter()
-        .map(|p| {
-            let mut ids: Vec<usize> = p.train.iter().map(|f| f.trajectory).collect();
-            ids.dedup();
-            ids.len()
-        })
+        .map(|p| p.train_trajectories().len())
         .max()
         .unwrap_or(0);
     drop(data);

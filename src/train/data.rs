@@ -36,6 +36,13 @@ pub struct PairFrames {
 }
 
 impl PairFrames {
+    /// The training trajectories (manifest indices), in order, each once.
+    pub fn train_trajectories(&self) -> Vec<usize> {
+        let mut ids: Vec<usize> = self.train.iter().map(|f| f.trajectory).collect();
+        ids.dedup();
+        ids
+    }
+
     /// The frames of `split`.
     pub fn split(&self, split: Split) -> &[FrameRef] {
         match split {
@@ -162,14 +169,31 @@ impl TrainData {
         })
     }
 
+    /// The batch each selected pair dataset contributes to a step (`batch`, or all its
+    /// training frames when it has fewer), and the steps of one pass over the largest.
+    pub fn step_plan(&self, batch: usize) -> (Vec<usize>, usize) {
+        let sizes: Vec<usize> = self
+            .pairs
+            .iter()
+            .map(|p| batch.min(p.train.len()))
+            .collect();
+        let steps = self
+            .pairs
+            .iter()
+            .zip(&sizes)
+            .map(|(p, &b)| p.train.len() / b)
+            .max()
+            .unwrap_or(1);
+        (sizes, steps)
+    }
+
     /// Keeps the training frames of at most `n` training trajectories of each pair dataset,
     /// evenly spaced over the manifest's order (so every mounting and object stays
     /// represented); validation is untouched. A pair dataset left with fewer than two
     /// training frames is an error.
     pub fn limit_train_trajectories(&mut self, n: usize) -> Result<()> {
         for p in &mut self.pairs {
-            let mut ids: Vec<usize> = p.train.iter().map(|f| f.trajectory).collect();
-            ids.dedup();
+            let ids = p.train_trajectories();
             if ids.len() <= n {
                 continue;
             }

@@ -547,15 +547,8 @@ pub fn train(
     }
 
     let b = cfg.batch_size;
-    let sizes: Vec<usize> = data.pairs.iter().map(|p| b.min(p.train.len())).collect();
-    let steps = cfg.steps_per_epoch.unwrap_or_else(|| {
-        data.pairs
-            .iter()
-            .zip(&sizes)
-            .map(|(p, &bp)| p.train.len() / bp)
-            .max()
-            .unwrap_or(1)
-    });
+    let (sizes, full_pass) = data.step_plan(b);
+    let steps = cfg.steps_per_epoch.unwrap_or(full_pass);
     let end = opts.stop_after.unwrap_or(cfg.epochs).min(cfg.epochs);
     let bar = if opts.progress {
         let bar = indicatif::ProgressBar::new(((cfg.epochs) * steps) as u64);
