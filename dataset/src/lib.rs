@@ -20,6 +20,7 @@
 //! [`manifest::Manifest`].
 
 pub mod atomic;
+pub mod episodes;
 pub mod format;
 pub mod manifest;
 pub mod pairing;
@@ -29,6 +30,7 @@ pub mod writer;
 
 use std::path::PathBuf;
 
+pub use episodes::{DemoManifest, DemoWriter, Demos, EpisodeData};
 pub use manifest::{Dataset, Manifest, Split, TrajectoryEntry};
 pub use pairing::{Mounting, PairDataset};
 pub use parts::{PartSpec, merge};

@@ -84,76 +84,90 @@ pub fn serialize(d: &ShardData) -> Result<Vec<u8>, safetensors::SafeTensorError>
             d.contact.iter().map(|&c| c as u8).collect(),
         ),
     ];
-    for (side, obs) in SIDES.iter().zip(&d.obs) {
-        match d.sensors[if *side == "left" { 0 } else { 1 }] {
-            SensorKind::Daimon => {
-                let (mut q, mut s) = (
-                    Vec::with_capacity(n * DAIMON_VALUES),
-                    Vec::with_capacity(n * 3),
-                );
-                for o in obs {
-                    let Observation::Daimon(o) = o else {
-                        unreachable!("mounting says Daimon")
-                    };
-                    let code = encode_daimon(o);
-                    q.extend(code.q.iter().map(|&v| v as u8));
-                    s.extend_from_slice(&code.scale);
-                }
-                t.push((
-                    format!("{side}.daimon.image"),
-                    Dtype::I8,
-                    vec![n, DAIMON_SIZE, DAIMON_SIZE, 3],
-                    q,
-                ));
-                t.push((
-                    format!("{side}.daimon.scale"),
-                    Dtype::F32,
-                    vec![n, 3],
-                    f32_bytes(&s),
-                ));
-            }
-            SensorKind::EFlesh => {
-                let v: Vec<u8> = obs
-                    .iter()
-                    .flat_map(|o| match o {
-                        Observation::EFlesh(e) => f32_bytes(&e.field_ut),
-                        _ => unreachable!("mounting says eFlesh"),
-                    })
-                    .collect();
-                t.push((
-                    format!("{side}.eflesh.field"),
-                    Dtype::F32,
-                    vec![n, EFLESH_CHANNELS],
-                    v,
-                ));
-            }
-            SensorKind::FlexiTac => {
-                let (mut p, mut r) = (Vec::new(), Vec::new());
-                for o in obs {
-                    let Observation::FlexiTac(f) = o else {
-                        unreachable!("mounting says FlexiTac")
-                    };
-                    p.extend(f32_bytes(&f.pressure));
-                    r.extend_from_slice(&f.raw);
-                }
-                t.push((
-                    format!("{side}.flexitac.pressure"),
-                    Dtype::F32,
-                    vec![n, FLEXITAC_ROWS, FLEXITAC_COLS],
-                    p,
-                ));
-                t.push((
-                    format!("{side}.flexitac.raw"),
-                    Dtype::U8,
-                    vec![n, FLEXITAC_ROWS, FLEXITAC_COLS],
-                    r,
-                ));
-            }
-        }
+    for (i, (side, obs)) in SIDES.iter().zip(&d.obs).enumerate() {
+        t.extend(observation_columns(side, d.sensors[i], obs));
     }
     // One metadata key: its serialization cannot depend on map order.
     let meta = HashMap::from([("config_sha256".to_string(), d.config_sha256.clone())]);
     serialize_columns(&t, meta)
+}
+
+/// The columns of one finger's observations of sensor `kind`, named `{prefix}.{sensor}.*`
+/// (encodings in [`super::format`]). Every writer of observations (dataset shards, task
+/// episodes) encodes them here.
+///
+/// # Panics
+/// If an observation is not of `kind`.
+pub fn observation_columns(prefix: &str, kind: SensorKind, obs: &[Observation]) -> Vec<Column> {
+    let side = prefix;
+    let n = obs.len();
+    let mut cols = Vec::new();
+    match kind {
+        SensorKind::Daimon => {
+            let (mut q, mut s) = (
+                Vec::with_capacity(n * DAIMON_VALUES),
+                Vec::with_capacity(n * 3),
+            );
+            for o in obs {
+                let Observation::Daimon(o) = o else {
+                    panic!("not a Daimon observation")
+                };
+                let code = encode_daimon(o);
+                q.extend(code.q.iter().map(|&v| v as u8));
+                s.extend_from_slice(&code.scale);
+            }
+            cols.push((
+                format!("{side}.daimon.image"),
+                Dtype::I8,
+                vec![n, DAIMON_SIZE, DAIMON_SIZE, 3],
+                q,
+            ));
+            cols.push((
+                format!("{side}.daimon.scale"),
+                Dtype::F32,
+                vec![n, 3],
+                f32_bytes(&s),
+            ));
+        }
+        SensorKind::EFlesh => {
+            let v: Vec<u8> = obs
+                .iter()
+                .flat_map(|o| match o {
+                    Observation::EFlesh(e) => f32_bytes(&e.field_ut),
+                    _ => panic!("not an eFlesh observation"),
+                })
+                .collect();
+            cols.push((
+                format!("{side}.eflesh.field"),
+                Dtype::F32,
+                vec![n, EFLESH_CHANNELS],
+                v,
+            ));
+        }
+        SensorKind::FlexiTac => {
+            let (mut p, mut r) = (Vec::new(), Vec::new());
+            for o in obs {
+                let Observation::FlexiTac(f) = o else {
+                    panic!("not a FlexiTac observation")
+                };
+                p.extend(f32_bytes(&f.pressure));
+                r.extend_from_slice(&f.raw);
+            }
+            cols.push((
+                format!("{side}.flexitac.pressure"),
+                Dtype::F32,
+                vec![n, FLEXITAC_ROWS, FLEXITAC_COLS],
+                p,
+            ));
+            cols.push((
+                format!("{side}.flexitac.raw"),
+                Dtype::U8,
+                vec![n, FLEXITAC_ROWS, FLEXITAC_COLS],
+                r,
+            ));
+        }
+    }
+    cols
 }
 
 /// One tensor of a safetensors file: name, dtype, shape, little-endian bytes.

@@ -17,6 +17,7 @@
 #![warn(missing_docs)]
 
 pub mod arm;
+pub mod camera;
 mod convert;
 pub mod error;
 pub mod gripper;
@@ -24,6 +25,7 @@ pub mod indentor;
 pub mod pad_contact;
 pub mod protocol;
 pub mod scene;
+pub mod task;
 pub mod trajectory;
 pub mod urdf;
 

@@ -561,6 +561,13 @@ impl ArmSim {
         pose_from_rapier(self.world.bodies[self.bodies[*b]].position()) * local
     }
 
+    /// The world pose of a pad's skin surface frame (the undeformed frame moved by the
+    /// skin's shear).
+    pub fn skin_pose(&self, side: Side) -> Isometry3<f64> {
+        let p = &self.arm.model().pads[side.index()];
+        pose_from_rapier(self.world.bodies[self.bodies[p.body]].position()) * p.pose
+    }
+
     /// The world pose of `panda_link0`.
     pub fn base(&self) -> Isometry3<f64> {
         self.base
@@ -594,6 +601,11 @@ impl ArmSim {
     /// The force multiplier of the grip motor (it pushes every mimic finger too).
     pub fn grip_share(&self) -> f64 {
         self.grip_share
+    }
+
+    /// The rapier world (for queries: cameras, contact reads).
+    pub fn world(&self) -> &PhysicsWorld {
+        &self.world
     }
 
     /// The world.

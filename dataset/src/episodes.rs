@@ -1,0 +1,424 @@
+//! Task demonstrations on disk: one safetensors file per episode and a `demos.json` manifest,
+//! written like the paired dataset (atomic files, the preset's hash in every file, the
+//! manifest last, an interrupted run resumed).
+//!
+//! Folder: `demos.json` and `episodes/ep-NNNNNN.safetensors`. Tensors of an episode of `T`
+//! control steps (`S` is `left` or `right`; every sensor of [`DemoManifest::sensors`] is
+//! present, since one simulated episode is observed by all of them at once):
+//!
+//! | name | dtype | shape | meaning |
+//! |---|---|---|---|
+//! | `time` | F64 | [T] | seconds since the episode's start, at each observation |
+//! | `state` | F32 | [T, 128] | 7 joint positions (rad), gripper opening (m), zero padding |
+//! | `action` | F32 | [T, 128] | 7 target joint positions (rad), gripper command (m), padding |
+//! | `normal_force` | F64 | [T, 2] | left and right pad normal force (N) |
+//! | `contact` | U8 | [T, 2] | 1 where a pad is touched (normal force above 1 mN) |
+//! | `object_pose` | F64 | [T, 7] | the task object's world pose: x y z (m), qx qy qz qw |
+//! | `S.daimon.*`, `S.eflesh.*`, `S.flexitac.*` | | | as in the paired dataset's shards |
+//! | `images.NAME` | U8 | [T, H, W, 3] | each camera's RGB frame (sRGB) |
+//!
+//! Step `k` holds the observation the policy saw and the action it then took. Readable from
+//! Python with `safetensors.numpy` and `json` alone.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use safetensors::tensor::Dtype;
+use serde::{Deserialize, Serialize};
+
+use sensor_models::{Observation, SensorKind};
+
+use crate::DatasetError;
+use crate::shard::{Column, f32_bytes, observation_columns, serialize_columns};
+
+/// `demos.json`'s `format`.
+pub const DEMOS_FORMAT: &str = "tactx-demos/1";
+
+/// The manifest's file name.
+pub const DEMOS_MANIFEST: &str = "demos.json";
+
+/// Length of the padded state and action vectors.
+pub const PADDED: usize = 128;
+
+/// One camera's frame size.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraEntry {
+    /// `cam0` (wrist) or `cam1` (third person).
+    pub name: String,
+    /// Pixels.
+    pub width: u32,
+    /// Pixels.
+    pub height: u32,
+}
+
+/// One episode in the manifest.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EpisodeEntry {
+    /// Episode id (with the preset's seed it fixes every draw).
+    pub id: u64,
+    /// Its file, relative to the folder.
+    pub file: String,
+    /// Control steps.
+    pub steps: usize,
+    /// Whether the task succeeded. Failed demonstrations are kept and flagged.
+    pub success: bool,
+    /// File size (bytes).
+    pub bytes: u64,
+}
+
+/// `demos.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DemoManifest {
+    /// [`DEMOS_FORMAT`].
+    pub format: String,
+    /// The task's name.
+    pub task: String,
+    /// Which expert produced them (`expert` or `expert-no-touch`).
+    pub policy: String,
+    /// The preset's text.
+    pub config: String,
+    /// Its SHA-256 (hex).
+    pub config_sha256: String,
+    /// Control rate (Hz).
+    pub control_hz: f64,
+    /// The sensors every episode is observed through.
+    pub sensors: Vec<SensorKind>,
+    /// The cameras.
+    pub cameras: Vec<CameraEntry>,
+    /// The episodes, by id.
+    pub episodes: Vec<EpisodeEntry>,
+}
+
+impl DemoManifest {
+    /// Reads `dir/demos.json`.
+    pub fn read(dir: &Path) -> Result<Self, DatasetError> {
+        let path = dir.join(DEMOS_MANIFEST);
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| DatasetError::manifest(path.clone(), format!("cannot read: {e}")))?;
+        let m: Self = serde_json::from_str(&text)
+            .map_err(|e| DatasetError::manifest(path.clone(), format!("malformed: {e}")))?;
+        if m.format != DEMOS_FORMAT {
+            return Err(DatasetError::manifest(
+                path,
+                format!("format \"{}\", expected \"{DEMOS_FORMAT}\"", m.format),
+            ));
+        }
+        Ok(m)
+    }
+}
+
+/// One episode's data, as recorded.
+#[derive(Debug, Clone, Default)]
+pub struct EpisodeData {
+    /// Seconds since the start, per step.
+    pub time: Vec<f64>,
+    /// Padded state, per step.
+    pub state: Vec<[f32; PADDED]>,
+    /// Padded action, per step.
+    pub action: Vec<[f32; PADDED]>,
+    /// Left and right pad normal force (N), per step.
+    pub normal_force: Vec<[f64; 2]>,
+    /// The task object's pose, x y z qx qy qz qw, per step.
+    pub object_pose: Vec<[f64; 7]>,
+    /// Per sensor, each finger's observations (left, right), per step.
+    pub obs: Vec<(SensorKind, [Vec<Observation>; 2])>,
+    /// Per camera: name, width, height and the frames (RGB bytes), per step.
+    pub images: Vec<(String, u32, u32, Vec<Vec<u8>>)>,
+}
+
+fn f64_bytes<'a>(v: impl IntoIterator<Item = &'a f64>) -> Vec<u8> {
+    v.into_iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+/// Serializes an episode with the preset hash `config_sha256` and its outcome as its
+/// metadata.
+pub fn serialize_episode(
+    d: &EpisodeData,
+    config_sha256: &str,
+    success: bool,
+) -> Result<Vec<u8>, String> {
+    let n = d.time.len();
+    let mut cols: Vec<Column> = vec![
+        ("time".into(), Dtype::F64, vec![n], f64_bytes(&d.time)),
+        (
+            "state".into(),
+            Dtype::F32,
+            vec![n, PADDED],
+            f32_bytes(d.state.iter().flatten()),
+        ),
+        (
+            "action".into(),
+            Dtype::F32,
+            vec![n, PADDED],
+            f32_bytes(d.action.iter().flatten()),
+        ),
+        (
+            "normal_force".into(),
+            Dtype::F64,
+            vec![n, 2],
+            f64_bytes(d.normal_force.iter().flatten()),
+        ),
+        (
+            "contact".into(),
+            Dtype::U8,
+            vec![n, 2],
+            d.normal_force
+                .iter()
+                .flatten()
+                .map(|&f| u8::from(f > 1e-3))
+                .collect(),
+        ),
+        (
+            "object_pose".into(),
+            Dtype::F64,
+            vec![n, 7],
+            f64_bytes(d.object_pose.iter().flatten()),
+        ),
+    ];
+    let lens = [
+        d.state.len(),
+        d.action.len(),
+        d.normal_force.len(),
+        d.object_pose.len(),
+    ];
+    if lens.iter().any(|&l| l != n) {
+        return Err(format!("columns of unequal length: {n} steps, {lens:?}"));
+    }
+    for (kind, sides) in &d.obs {
+        for (side, obs) in ["left", "right"].iter().zip(sides) {
+            if obs.len() != n || obs.iter().any(|o| o.kind() != *kind) {
+                return Err(format!(
+                    "{side} {kind:?}: not {n} observations of that sensor"
+                ));
+            }
+            cols.extend(observation_columns(side, *kind, obs));
+        }
+    }
+    for (name, w, h, frames) in &d.images {
+        let size = (*w as usize) * (*h as usize) * 3;
+        if frames.len() != n || frames.iter().any(|f| f.len() != size) {
+            return Err(format!("images.{name}: not {n} frames of {w} x {h} x 3"));
+        }
+        cols.push((
+            format!("images.{name}"),
+            Dtype::U8,
+            vec![n, *h as usize, *w as usize, 3],
+            frames.concat(),
+        ));
+    }
+    let meta = HashMap::from([
+        ("config_sha256".to_string(), config_sha256.to_string()),
+        ("success".to_string(), success.to_string()),
+    ]);
+    serialize_columns(&cols, meta).map_err(|e| e.to_string())
+}
+
+/// The file of episode `id`, relative to the folder.
+pub fn episode_file(id: u64) -> String {
+    format!("episodes/ep-{id:06}.safetensors")
+}
+
+/// A demonstrations folder open for writing.
+#[derive(Debug)]
+pub struct DemoWriter {
+    dir: PathBuf,
+    manifest: DemoManifest,
+}
+
+impl DemoWriter {
+    /// Opens `dir` for the episodes of `header` (its `episodes` are ignored), creating
+    /// `dir/episodes/` and removing what interrupted writes left there. A manifest already
+    /// in `dir` must be of the same preset, task and expert; its episodes are kept.
+    pub fn open(dir: &Path, header: DemoManifest) -> Result<Self, DatasetError> {
+        let out_err = |what: String| DatasetError::output(dir.to_path_buf(), what);
+        let manifest = if dir.join(DEMOS_MANIFEST).exists() {
+            let m = DemoManifest::read(dir)?;
+            if m.config_sha256 != header.config_sha256 || m.task != header.task {
+                return Err(out_err(format!(
+                    "holds demonstrations of task {} from another preset (sha256 {}); \
+                     choose another --out",
+                    m.task,
+                    &m.config_sha256[..12.min(m.config_sha256.len())]
+                )));
+            }
+            if m.policy != header.policy {
+                return Err(out_err(format!(
+                    "holds demonstrations of the {} expert, not {}",
+                    m.policy, header.policy
+                )));
+            }
+            m
+        } else {
+            DemoManifest {
+                episodes: Vec::new(),
+                ..header
+            }
+        };
+        let eps = dir.join("episodes");
+        std::fs::create_dir_all(&eps)
+            .map_err(|e| out_err(format!("cannot create the output folder: {e}")))?;
+        let list_err = |e: std::io::Error| out_err(format!("cannot list episodes/: {e}"));
+        for entry in std::fs::read_dir(&eps).map_err(list_err)? {
+            let path = entry.map_err(list_err)?.path();
+            if crate::atomic::is_partial(&path) {
+                std::fs::remove_file(&path)
+                    .map_err(|e| out_err(format!("cannot remove {}: {e}", path.display())))?;
+            }
+        }
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            manifest,
+        })
+    }
+
+    /// The entry of episode `id` if its file is already there, complete and of this preset
+    /// (a resumed run keeps it; the manifest is written only at the end).
+    pub fn existing(&self, id: u64) -> Option<EpisodeEntry> {
+        let file = episode_file(id);
+        let f = std::fs::File::open(self.dir.join(&file)).ok()?;
+        // SAFETY: the file is only read; a concurrent writer replaces it by rename, never in
+        // place.
+        let map = unsafe { memmap2::Mmap::map(&f) }.ok()?;
+        let (len, meta) = safetensors::SafeTensors::read_metadata(&map).ok()?;
+        if 8 + len + meta.data_len() != map.len() {
+            return None;
+        }
+        let m = meta.metadata().as_ref()?;
+        if m.get("config_sha256")? != &self.manifest.config_sha256 {
+            return None;
+        }
+        let steps = meta.info("time")?.shape.first().copied()?;
+        Some(EpisodeEntry {
+            id,
+            file,
+            steps,
+            success: m.get("success")? == "true",
+            bytes: map.len() as u64,
+        })
+    }
+
+    /// Writes episode `id` atomically; returns its entry.
+    pub fn write(
+        &self,
+        id: u64,
+        data: &EpisodeData,
+        success: bool,
+    ) -> Result<EpisodeEntry, DatasetError> {
+        let file = episode_file(id);
+        let path = self.dir.join(&file);
+        let out = |what: String| DatasetError::output(path.clone(), what);
+        let bytes = serialize_episode(data, &self.manifest.config_sha256, success)
+            .map_err(|e| out(format!("cannot serialize: {e}")))?;
+        crate::atomic::write(&path, &bytes).map_err(|e| out(format!("cannot write: {e}")))?;
+        Ok(EpisodeEntry {
+            id,
+            file,
+            steps: data.time.len(),
+            success,
+            bytes: bytes.len() as u64,
+        })
+    }
+
+    /// Writes the manifest with `entries` (sorted by id), last.
+    pub fn finish(mut self, mut entries: Vec<EpisodeEntry>) -> Result<DemoManifest, DatasetError> {
+        entries.sort_by_key(|e| e.id);
+        entries.dedup_by_key(|e| e.id);
+        self.manifest.episodes = entries;
+        let path = self.dir.join(DEMOS_MANIFEST);
+        let text = serde_json::to_string_pretty(&self.manifest)
+            .map_err(|e| DatasetError::output(path.clone(), e.to_string()))?;
+        crate::atomic::write(&path, text.as_bytes())
+            .map_err(|e| DatasetError::output(path.clone(), format!("cannot write: {e}")))?;
+        Ok(self.manifest)
+    }
+}
+
+/// A demonstrations folder open for reading: the manifest, and each episode's file checked
+/// (present, of its size, a safetensors file of this preset with the columns the format
+/// promises).
+#[derive(Debug)]
+pub struct Demos {
+    /// The folder.
+    pub dir: PathBuf,
+    /// Its manifest.
+    pub manifest: DemoManifest,
+}
+
+impl Demos {
+    /// Opens `dir`.
+    pub fn open(dir: &Path) -> Result<Self, DatasetError> {
+        let manifest = DemoManifest::read(dir)?;
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            manifest,
+        })
+    }
+
+    /// Reads episode `k` of the manifest: its state, action and time columns (checked) and
+    /// the raw bytes of every tensor.
+    pub fn episode(&self, k: usize) -> Result<EpisodeFile, DatasetError> {
+        let e = &self.manifest.episodes[k];
+        let path = self.dir.join(&e.file);
+        let bad = |what: String| DatasetError::shard(path.clone(), what);
+        let bytes = std::fs::read(&path).map_err(|err| bad(format!("cannot read: {err}")))?;
+        if bytes.len() as u64 != e.bytes {
+            return Err(bad(format!(
+                "is {} bytes, the manifest says {}: truncated or replaced",
+                bytes.len(),
+                e.bytes
+            )));
+        }
+        let (_, meta) = safetensors::SafeTensors::read_metadata(&bytes)
+            .map_err(|err| bad(format!("not a safetensors file: {err}")))?;
+        let sha = meta
+            .metadata()
+            .as_ref()
+            .and_then(|m| m.get("config_sha256"));
+        if sha.map(String::as_str) != Some(self.manifest.config_sha256.as_str()) {
+            return Err(bad("was written by another preset".into()));
+        }
+        let st = safetensors::SafeTensors::deserialize(&bytes)
+            .map_err(|err| bad(format!("not a safetensors file: {err}")))?;
+        let n = e.steps;
+        let f32s = |name: &str, width: usize| -> Result<Vec<f32>, DatasetError> {
+            let t = st
+                .tensor(name)
+                .map_err(|_| bad(format!("has no tensor \"{name}\"")))?;
+            if t.dtype() != Dtype::F32 || t.shape() != [n, width] {
+                return Err(bad(format!(
+                    "{name}: {:?} {:?}, expected F32 [{n}, {width}]",
+                    t.dtype(),
+                    t.shape()
+                )));
+            }
+            Ok(t.data()
+                .chunks_exact(4)
+                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+                .collect())
+        };
+        let state = f32s("state", PADDED)?;
+        let action = f32s("action", PADDED)?;
+        Ok(EpisodeFile {
+            steps: n,
+            state,
+            action,
+            success: e.success,
+        })
+    }
+}
+
+/// One episode's state and action, read back.
+#[derive(Debug, Clone)]
+pub struct EpisodeFile {
+    /// Control steps.
+    pub steps: usize,
+    /// `steps x 128` padded states.
+    pub state: Vec<f32>,
+    /// `steps x 128` padded actions.
+    pub action: Vec<f32>,
+    /// Whether the episode succeeded.
+    pub success: bool,
+}

@@ -1,0 +1,160 @@
+//! The manipulation tasks: each scripted expert succeeds with touch, and touch matters.
+
+use std::path::{Path, PathBuf};
+
+use sim::arm::PandaArm;
+use sim::task::{Episode, Expert, TaskKind, TasksConfig};
+
+fn asset(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../assets")
+        .join(name)
+}
+
+fn panda() -> PandaArm {
+    PandaArm::load(&asset("franka_panda.urdf"), &asset("franka_hand.urdf")).unwrap()
+}
+
+/// Runs episode `e` of `task` with the expert; returns (success, steps).
+fn run(arm: &PandaArm, cfg: &TasksConfig, task: TaskKind, e: u64, tactile: bool) -> (bool, u64) {
+    let mut ep = Episode::new(arm, cfg, task, 7, e).unwrap();
+    let mut expert = Expert::new(&ep, tactile);
+    while !ep.timed_out() {
+        let a = expert.act(&mut ep);
+        ep.step(&a);
+    }
+    (ep.success(), ep.steps())
+}
+
+/// Successes of the expert with and without touch over episodes `0..n` of `task`.
+fn rates(arm: &PandaArm, cfg: &TasksConfig, task: TaskKind, n: u64) -> (usize, usize) {
+    let ok = |tactile| {
+        (0..n)
+            .filter(|&e| run(arm, cfg, task, e, tactile).0)
+            .count()
+    };
+    (ok(true), ok(false))
+}
+
+#[test]
+fn touch_places_the_object_in_the_zone_and_the_peg_in_the_socket() {
+    let arm = panda();
+    let cfg = TasksConfig::default();
+    for task in [TaskKind::PickAndPlace, TaskKind::Insertion] {
+        let (with, without) = rates(&arm, &cfg, task, 4);
+        assert!(
+            with >= 3 && with > without,
+            "{task}: {with}/4 with touch, {without}/4 without"
+        );
+    }
+}
+
+#[test]
+fn wiping_holds_the_force_band_only_with_touch() {
+    let arm = panda();
+    let cfg = TasksConfig::default();
+    let (with, without) = rates(&arm, &cfg, TaskKind::Wiping, 2);
+    assert!(
+        with == 2 && without < 2,
+        "{with}/2 with touch, {without}/2 without"
+    );
+}
+
+#[test]
+fn episodes_are_seeded_and_bad_task_names_are_refused() {
+    let arm = panda();
+    let cfg = TasksConfig::default();
+    let a = sim::task::Setup::draw(&cfg, TaskKind::Insertion, 7, 3);
+    assert_eq!(a, sim::task::Setup::draw(&cfg, TaskKind::Insertion, 7, 3));
+    assert_ne!(a, sim::task::Setup::draw(&cfg, TaskKind::Insertion, 7, 4));
+    // Two runs of one episode end in the same state, to the bit.
+    let end = || {
+        let mut ep = Episode::new(&arm, &cfg, TaskKind::PickAndPlace, 7, 1).unwrap();
+        let mut expert = Expert::new(&ep, true);
+        for _ in 0..60 {
+            let act = expert.act(&mut ep);
+            ep.step(&act);
+        }
+        ep.world().state()
+    };
+    assert_eq!(end(), end());
+    let err = TaskKind::parse("juggling").unwrap_err().to_string();
+    assert!(
+        err.contains("juggling") && err.contains("insertion"),
+        "{err}"
+    );
+    let mut bad = cfg.clone();
+    bad.insertion.clearance = -1.0;
+    let err = Episode::new(&arm, &bad, TaskKind::Insertion, 7, 0)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(err.contains("insertion.clearance"), "{err}");
+}
+
+#[test]
+#[ignore = "survey: run with --release --ignored --nocapture"]
+fn survey_expert_success_with_and_without_touch() {
+    let arm = panda();
+    let cfg = TasksConfig::default();
+    let n: u64 = std::env::var("TACTX_SURVEY_EPISODES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(10);
+    for task in TaskKind::ALL {
+        for tactile in [true, false] {
+            let t0 = std::time::Instant::now();
+            let ok = (0..n)
+                .filter(|&e| run(&arm, &cfg, task, e, tactile).0)
+                .count();
+            println!(
+                "{task:20} tactile={tactile:5} success {ok}/{n} ({:.1} s)",
+                t0.elapsed().as_secs_f64()
+            );
+        }
+    }
+}
+
+#[test]
+#[ignore = "debug trace: TACTX_TRACE=task:episode:tactile, --release --ignored --nocapture"]
+fn trace_one_episode() {
+    let spec = std::env::var("TACTX_TRACE").unwrap_or("insertion:0:true".into());
+    let parts: Vec<&str> = spec.split(':').collect();
+    let task = TaskKind::parse(parts[0]).unwrap();
+    let e: u64 = parts[1].parse().unwrap();
+    let tactile: bool = parts[2].parse().unwrap();
+    let arm = panda();
+    let cfg = TasksConfig::default();
+    let mut ep = Episode::new(&arm, &cfg, task, 7, e).unwrap();
+    let mut expert = Expert::new(&ep, tactile);
+    println!("setup {:?}", ep.setup());
+    while !ep.timed_out() {
+        let a = expert.act(&mut ep);
+        ep.step(&a);
+        if ep.steps() % 10 == 0 {
+            let p = ep.world().object_pose(ep.object()).translation;
+            let tcp = ep
+                .world()
+                .arm()
+                .pose(sim::arm::EndEffector::Tcp)
+                .translation;
+            let press = expert.press(&mut ep);
+            println!(
+                "{:4} {:10} obj ({:.4} {:.4} {:.4}) tcp ({:.4} {:.4} {:.4}) open {:.4} press {:6.2} off {:.4} cov {:.2} ok {}",
+                ep.steps(),
+                expert.phase(),
+                p.x,
+                p.y,
+                p.z,
+                tcp.x,
+                tcp.y,
+                tcp.z,
+                ep.world().state().opening,
+                press,
+                expert.offset(),
+                ep.coverage(),
+                ep.success()
+            );
+        }
+    }
+}
