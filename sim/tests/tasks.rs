@@ -37,10 +37,14 @@ fn rates(arm: &PandaArm, cfg: &TasksConfig, task: TaskKind, n: u64) -> (usize, u
 }
 
 #[test]
-fn touch_places_the_object_in_the_zone_and_the_peg_in_the_socket() {
+fn touch_places_the_object_inserts_the_peg_and_turns_the_bar() {
     let arm = panda();
     let cfg = TasksConfig::default();
-    for task in [TaskKind::PickAndPlace, TaskKind::Insertion] {
+    for task in [
+        TaskKind::PickAndPlace,
+        TaskKind::Insertion,
+        TaskKind::Reorientation,
+    ] {
         let (with, without) = rates(&arm, &cfg, task, 4);
         assert!(
             with >= 3 && with > without,
@@ -139,8 +143,19 @@ fn trace_one_episode() {
                 .pose(sim::arm::EndEffector::Tcp)
                 .translation;
             let press = expert.press(&mut ep);
+            let f = ep.world_mut().touches().map(|t| t.contact.normal_force);
+            let edge =
+                sim::task::touch::edge_angle(&ep.world_mut().touch(sim::Side::Left).contact, None);
             println!(
-                "{:4} {:10} obj ({:.4} {:.4} {:.4}) tcp ({:.4} {:.4} {:.4}) open {:.4} press {:6.2} off {:.4} cov {:.2} ok {}",
+                "     normal {:.2} {:.2} ease {:.5} edge {:?} tracked {:.1}",
+                f[0],
+                f[1],
+                expert.ease(),
+                edge.map(f64::to_degrees),
+                expert.edge().to_degrees()
+            );
+            println!(
+                "{:4} {:10} obj ({:.4} {:.4} {:.4}) tcp ({:.4} {:.4} {:.4}) open {:.4} press {:6.2} off {:.4} cov {:.2} turn {:.1} ok {}",
                 ep.steps(),
                 expert.phase(),
                 p.x,
@@ -153,8 +168,50 @@ fn trace_one_episode() {
                 press,
                 expert.offset(),
                 ep.coverage(),
+                ep.turn_in_hand().to_degrees(),
                 ep.success()
             );
         }
     }
+}
+
+#[test]
+#[ignore = "calibration of the open-loop reorientation: --release --ignored --nocapture"]
+fn calibrate_open_loop_reorientation() {
+    // On seed 99, apart from the seeds the success rates are measured on; the means are
+    // `ReorientationConfig::open_loop_*`'s defaults.
+    let arm = panda();
+    let cfg = TasksConfig::default();
+    let (mut ease_sum, mut steps_sum) = (0.0, 0.0);
+    let seed = std::env::var("TACTX_CALIBRATION_SEED")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(99);
+    for e in 0..10 {
+        let mut ep = Episode::new(&arm, &cfg, TaskKind::Reorientation, seed, e).unwrap();
+        let mut expert = Expert::new(&ep, true);
+        while !ep.timed_out() {
+            let a = expert.act(&mut ep);
+            ep.step(&a);
+        }
+        let (ease, steps) = expert.eased();
+        let p = ep.world().object_pose(ep.object()).translation;
+        println!(
+            "episode {e}: eased to {:.1} um in {steps} steps, turned {:.1} deg, bar at z {:.3}, \
+             w {:.3}, opening {:.4}, success {}",
+            ease * 1e6,
+            ep.turn_in_hand().to_degrees(),
+            p.z,
+            ep.world().object_angular_speed(ep.object()),
+            ep.world().state().opening,
+            ep.success()
+        );
+        ease_sum += ease;
+        steps_sum += steps as f64;
+    }
+    println!(
+        "means: {:.1} um, {:.0} steps",
+        ease_sum / 10.0 * 1e6,
+        steps_sum / 10.0
+    );
 }

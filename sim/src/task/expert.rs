@@ -50,6 +50,8 @@ enum Phase {
     Backoff,
     Touchdown,
     Wipe,
+    Ease,
+    Regrip,
     Done,
 }
 
@@ -78,6 +80,15 @@ pub struct Expert {
     /// The gripper width last step (m), and for how many steps it has not changed.
     width: f64,
     still: u32,
+    /// Reorientation: how far below the held width the grip is commanded (m), and the bar
+    /// edge's angle when easing began (rad).
+    ease: f64,
+    start_angle: f64,
+    /// The tracked edge angle (rad, pad frame).
+    edge: f64,
+    last_turn: f64,
+    /// Reorientation: the squeeze and the steps easing took when the grip closed again.
+    eased: (f64, u32),
 }
 
 impl Expert {
@@ -99,6 +110,7 @@ impl Expert {
             TaskKind::PickAndPlace | TaskKind::PickAndPlaceOod => h[2].max(0.02),
             TaskKind::Insertion => 2.0 * h[2] - 0.015,
             TaskKind::Wiping => 2.0 * h[2] - 0.012,
+            TaskKind::Reorientation => 0.019,
         };
         Self {
             tactile,
@@ -113,6 +125,11 @@ impl Expert {
             retreat: 0.0,
             width: state.opening,
             still: 0,
+            ease: 0.0,
+            start_angle: 0.0,
+            edge: 0.0,
+            last_turn: 0.0,
+            eased: (0.0, 0),
             mover,
         }
     }
@@ -133,8 +150,26 @@ impl Expert {
             Phase::Backoff => "back off",
             Phase::Touchdown => "touchdown",
             Phase::Wipe => "wipe",
+            Phase::Ease => "ease",
+            Phase::Regrip => "regrip",
             Phase::Done => "done",
         }
+    }
+
+    /// Reorientation: how far below the held width the grip is commanded (m).
+    pub fn ease(&self) -> f64 {
+        self.ease
+    }
+
+    /// Reorientation: the tracked edge angle (rad, pad frame).
+    pub fn edge(&self) -> f64 {
+        self.edge
+    }
+
+    /// Reorientation: the squeeze below the held width (m) and the control steps easing
+    /// took, when the grip closed again.
+    pub fn eased(&self) -> (f64, u32) {
+        self.eased
     }
 
     /// The believed in-hand offset along hand x (m).
@@ -156,7 +191,7 @@ impl Expert {
     pub fn act(&mut self, ep: &mut Episode) -> ArmAction {
         self.count += 1;
         let s = ep.setup().clone();
-        let [ex, ey] = [s.estimate.translation.x, s.estimate.translation.y];
+        let [ex, ey] = self.grasp_point(&s);
         let open = ep.world().arm().arm().opening_range().1;
         let at = |x: f64, y: f64, z: f64, yaw: f64| {
             Isometry3::from_parts(Translation3::new(x, y, z), top_down(yaw))
@@ -224,6 +259,7 @@ impl Expert {
                         TaskKind::PickAndPlace | TaskKind::PickAndPlaceOod => Phase::Lower,
                         TaskKind::Insertion => Phase::Insert,
                         TaskKind::Wiping => Phase::Touchdown,
+                        TaskKind::Reorientation => Phase::Ease,
                     });
                 }
             }
@@ -316,6 +352,63 @@ impl Expert {
                     }
                 }
             }
+            Phase::Ease => {
+                let r = ep.config().reorientation.clone();
+                if self.count == 1 {
+                    self.width = ep.world().state().opening;
+                    self.ease = 0.001;
+                    // The grasp has aligned the bar's long edges with pad x.
+                    self.start_angle = pad_edge_angle(ep, 0.0).unwrap_or(0.0);
+                    self.edge = self.start_angle;
+                    self.last_turn = 0.0;
+                }
+                let edge = pad_edge_angle(ep, self.edge);
+                if let Some(a) = edge {
+                    self.edge = a;
+                }
+                let turned = edge.map(|a| (a - self.start_angle).abs());
+                let target = r.target_deg.to_radians();
+                if self.tactile {
+                    // A rate servo on the edge's angle: ease the squeeze fast while the pads
+                    // feel it firm, then in small steps until the bar turns at about
+                    // PIVOT_RATE, tighten when it turns faster (the static-to-kinetic
+                    // friction drop makes a slipping bar speed up); never below 0.6 N on
+                    // the pads, where it would slide out. Grip again 2 degrees short of the
+                    // target (the bar still turns while the fingers close).
+                    let f = pad_normal_force(ep);
+                    let t = turned.unwrap_or(self.last_turn);
+                    let rate = t - self.last_turn;
+                    self.last_turn = t;
+                    if f > 2.5 {
+                        self.ease *= 0.8;
+                    } else if rate > 2.0 * PIVOT_RATE {
+                        self.ease += 3e-5;
+                    } else if rate < PIVOT_RATE && f > 0.6 {
+                        let step = if rate < 0.5 * PIVOT_RATE { 8e-6 } else { 2e-6 };
+                        self.ease = (self.ease - step).max(-1e-3);
+                    }
+                    if t >= target - 2f64.to_radians() || self.count > 300 {
+                        self.eased = (self.ease, self.count);
+                        self.next(Phase::Regrip);
+                    }
+                } else {
+                    // Down to the calibrated squeeze over 40 steps, held to the calibrated
+                    // step count.
+                    let k = (self.count as f64 / 40.0).min(1.0);
+                    self.ease = 0.001 + k * (r.open_loop_ease - 0.001);
+                    if self.count >= r.open_loop_steps {
+                        self.eased = (self.ease, self.count);
+                        self.next(Phase::Regrip);
+                    }
+                }
+                self.mover.gripper = (self.width - self.ease).max(0.0);
+            }
+            Phase::Regrip => {
+                self.mover.gripper = 0.0;
+                if self.count >= GRIP_STEPS {
+                    self.next(Phase::Done);
+                }
+            }
             Phase::Done => {}
         }
         self.mover.action()
@@ -341,16 +434,66 @@ impl Expert {
                 nearest(0.0, std::f64::consts::PI, self.grasp_yaw),
                 BOARD_NOMINAL_TOP + g + 0.02,
             ),
+            TaskKind::Reorientation => (self.grasp_yaw, g + 0.12),
         };
         let rot = top_down(yaw);
         let hand_x = rot * Vector3::x();
         let [tx, ty] = match s.task {
             TaskKind::Wiping => raster(s.target)[0],
+            TaskKind::Reorientation => return self.above_grasp(ep, z, rot),
             _ => s.target,
         };
         let p = Vector3::new(tx, ty, z) - hand_x * self.offset;
         Isometry3::from_parts(Translation3::from(p), rot)
     }
+}
+
+impl Expert {
+    /// Where the hand grasps (m, world xy): the estimated centre, but for the bar a lever
+    /// of [`BAR_GRASP_OFFSET`] along its estimated axis from it.
+    fn grasp_point(&self, s: &super::Setup) -> [f64; 2] {
+        let c = s.estimate.translation.vector;
+        if s.task == TaskKind::Reorientation {
+            let axis = s.estimate.rotation * Vector3::x();
+            let p = c + axis * BAR_GRASP_OFFSET;
+            [p.x, p.y]
+        } else {
+            [c.x, c.y]
+        }
+    }
+
+    /// Straight above the grasp point at height `z` (the bar pivots there).
+    fn above_grasp(
+        &self,
+        ep: &Episode,
+        z: f64,
+        rot: nalgebra::UnitQuaternion<f64>,
+    ) -> Isometry3<f64> {
+        let [x, y] = self.grasp_point(ep.setup());
+        Isometry3::from_parts(Translation3::new(x, y, z), rot)
+    }
+}
+
+/// The pivoting rate the tactile expert holds (rad per control step): 10 degrees a second.
+const PIVOT_RATE: f64 = 10.0 / 30.0 * std::f64::consts::PI / 180.0;
+
+/// How far from the bar's centre the hand grasps it (m): the bar's weight pivots it about
+/// the grasp at this lever.
+pub const BAR_GRASP_OFFSET: f64 = 0.035;
+
+/// The left pad's imprint edge angle (rad), tracked within 40 degrees of `near` (wide enough for the staircase of a 0.5 mm grid, narrow enough to leave out an end at right angles).
+fn pad_edge_angle(ep: &mut Episode, near: f64) -> Option<f64> {
+    let c = ep.world_mut().touch(Side::Left).contact;
+    super::touch::edge_angle(&c, Some((near, 40f64.to_radians())))
+}
+
+/// The mean normal force on the pads (N).
+fn pad_normal_force(ep: &mut Episode) -> f64 {
+    Side::BOTH
+        .map(|s| ep.world_mut().touch(s).contact.normal_force)
+        .iter()
+        .sum::<f64>()
+        / 2.0
 }
 
 /// The raster of TCP positions that wipes the marked region centred at `c`: three lines

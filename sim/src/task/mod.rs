@@ -18,7 +18,10 @@
 //!   along the peg, and the expert backs off and spirals.
 //! - `wiping`: wipe a marked region of a board whose height is known only nominally, keeping
 //!   the normal force in a band; the pads' shear along the eraser is that force.
-//! - `reorientation`: not built yet (see README's policy stage section).
+//! - `reorientation`: turn a bar in the grasp by a target angle: held near one end, it pivots
+//!   under its own weight once the grip is eased (gravity-assisted pivoting); the imprint's
+//!   edge gives its angle in the pad plane, and the expert grips again when it is reached.
+//!   Without touch the grip is eased on a schedule calibrated for the mean bar.
 
 mod expert;
 pub mod motion;
@@ -51,15 +54,18 @@ pub enum TaskKind {
     Insertion,
     /// Wipe a marked region of a board within a normal-force band.
     Wiping,
+    /// Turn a bar in the grasp by a target angle (gravity-assisted pivoting).
+    Reorientation,
 }
 
 impl TaskKind {
     /// Every task built.
-    pub const ALL: [TaskKind; 4] = [
+    pub const ALL: [TaskKind; 5] = [
         TaskKind::PickAndPlace,
         TaskKind::PickAndPlaceOod,
         TaskKind::Insertion,
         TaskKind::Wiping,
+        TaskKind::Reorientation,
     ];
 
     /// Its name in presets and on the command line.
@@ -69,6 +75,7 @@ impl TaskKind {
             TaskKind::PickAndPlaceOod => "pick_and_place_ood",
             TaskKind::Insertion => "insertion",
             TaskKind::Wiping => "wiping",
+            TaskKind::Reorientation => "reorientation",
         }
     }
 
@@ -168,6 +175,43 @@ impl Default for WipingConfig {
     }
 }
 
+/// `[tasks.reorientation]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ReorientationConfig {
+    /// Episode time limit (s) (default: 16).
+    pub time_limit_s: f64,
+    /// Standard deviation of the bar position estimate's error, per horizontal axis (m)
+    /// (default: 0.008): it moves the grasp along the bar, so the bar's weight acts at an
+    /// unknown lever.
+    pub estimate_noise: f64,
+    /// The rotation in the grasp to reach (degrees) (default: 40).
+    pub target_deg: f64,
+    /// Success within this of the target (degrees) (default: 6).
+    pub tolerance_deg: f64,
+    /// The expert without touch eases the grip, over 40 control steps, to this much below the
+    /// bar's held width (m; negative: a hair wider) (default: 7e-6) ...
+    pub open_loop_ease: f64,
+    /// ... and grips again after this many control steps of easing (default: 190). Both are
+    /// the means of the tactile expert's own at the moment it gripped again, over episodes
+    /// 0-9 of seed 99 (apart from every seed a success rate is measured on): the schedule
+    /// that turns the mean bar by the target.
+    pub open_loop_steps: u32,
+}
+
+impl Default for ReorientationConfig {
+    fn default() -> Self {
+        Self {
+            time_limit_s: 16.0,
+            estimate_noise: 0.008,
+            target_deg: 40.0,
+            tolerance_deg: 6.0,
+            open_loop_ease: 7e-6,
+            open_loop_steps: 190,
+        }
+    }
+}
+
 /// `[tasks]`: the arm and every task's section.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -180,6 +224,8 @@ pub struct TasksConfig {
     pub insertion: InsertionConfig,
     /// Wiping.
     pub wiping: WipingConfig,
+    /// Reorientation.
+    pub reorientation: ReorientationConfig,
 }
 
 impl TasksConfig {
@@ -229,6 +275,31 @@ impl TasksConfig {
                 format!("a fraction in (0, 1], got {}", w.coverage),
             ));
         }
+        let r = &self.reorientation;
+        pos("reorientation.time_limit_s", r.time_limit_s)?;
+        pos("reorientation.estimate_noise", r.estimate_noise + 1e-12)?;
+        pos("reorientation.tolerance_deg", r.tolerance_deg)?;
+        if !(r.open_loop_ease.abs() < 1e-3) {
+            return Err(SimError::config(
+                "tasks.reorientation.open_loop_ease",
+                format!("within +-0.001 m, got {}", r.open_loop_ease),
+            ));
+        }
+        if r.open_loop_steps < 40 {
+            return Err(SimError::config(
+                "tasks.reorientation.open_loop_steps",
+                format!(
+                    "at least the 40 steps of the ramp, got {}",
+                    r.open_loop_steps
+                ),
+            ));
+        }
+        if !(r.target_deg > 0.0 && r.target_deg < 80.0) {
+            return Err(SimError::config(
+                "tasks.reorientation.target_deg",
+                format!("an angle in (0, 80) degrees, got {}", r.target_deg),
+            ));
+        }
         Ok(())
     }
 
@@ -238,6 +309,7 @@ impl TasksConfig {
             TaskKind::PickAndPlace | TaskKind::PickAndPlaceOod => self.pick_and_place.time_limit_s,
             TaskKind::Insertion => self.insertion.time_limit_s,
             TaskKind::Wiping => self.wiping.time_limit_s,
+            TaskKind::Reorientation => self.reorientation.time_limit_s,
         }
     }
 }

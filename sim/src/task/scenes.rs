@@ -28,6 +28,9 @@ pub const SOCKET_HEIGHT: f64 = 0.02;
 pub const BOARD_NOMINAL_TOP: f64 = 0.03;
 /// Half-extents of the marked region on the board (m).
 pub const MARK_HALF: [f64; 2] = [0.045, 0.03];
+/// The reoriented bar counts as held firmly once both pads press it with this much (N):
+/// easing the grip goes below 2.5 N, the grip closes to 20 N.
+pub const FIRM_GRIP: f64 = 5.0;
 /// Side of the coverage cells of the marked region (m).
 pub const CELL: f64 = 0.005;
 
@@ -65,12 +68,14 @@ impl Setup {
             ),
             TaskKind::Insertion => ([0.008, 0.008, 0.03], u(0.04, 0.08)),
             TaskKind::Wiping => ([0.011, 0.016, 0.02], u(0.04, 0.08)),
+            TaskKind::Reorientation => ([u(0.045, 0.055), 0.007, 0.01], u(0.04, 0.08)),
         };
         let (x, y, yaw) = (u(0.45, 0.58), u(-0.16, -0.04), u(-0.5, 0.5));
         let target = match task {
             TaskKind::PickAndPlace | TaskKind::PickAndPlaceOod => [u(0.45, 0.58), u(0.06, 0.16)],
             TaskKind::Insertion => [u(0.47, 0.56), u(0.08, 0.14)],
             TaskKind::Wiping => [u(0.48, 0.54), u(0.1, 0.13)],
+            TaskKind::Reorientation => [0.0, 0.0],
         };
         let board_top = match task {
             TaskKind::Wiping => {
@@ -83,6 +88,7 @@ impl Setup {
             TaskKind::PickAndPlace | TaskKind::PickAndPlaceOod => cfg.pick_and_place.estimate_noise,
             TaskKind::Insertion => cfg.insertion.estimate_noise,
             TaskKind::Wiping => 0.003,
+            TaskKind::Reorientation => cfg.reorientation.estimate_noise,
         };
         let n = Normal::new(0.0, noise.max(1e-12)).expect("finite");
         let (ex, ey) = (n.sample(&mut rng), n.sample(&mut rng));
@@ -119,6 +125,8 @@ pub struct Episode {
     board: Option<usize>,
     /// Wiping: which cells of the marked region were wiped within the force band.
     cells: Vec<bool>,
+    /// The smaller of the two pads' normal forces after the last step (N).
+    grip_force: f64,
     steps: u64,
     limit: u64,
 }
@@ -168,6 +176,7 @@ impl Episode {
                     );
                 }
             }
+            TaskKind::Reorientation => {}
             TaskKind::Wiping => {
                 // The board, and on it the marked region, 1 mm proud: its top is the surface
                 // wiped, at `board_top`.
@@ -204,6 +213,7 @@ impl Episode {
             world,
             object,
             board,
+            grip_force: 0.0,
             steps: 0,
         })
     }
@@ -212,6 +222,8 @@ impl Episode {
     pub fn step(&mut self, action: &ArmAction) {
         self.world.step(action);
         self.steps += 1;
+        let [l, r] = self.world.touches();
+        self.grip_force = l.contact.normal_force.min(r.contact.normal_force);
         if let Some(b) = self.board {
             let f = self.world.force_on(self.object, Some(b)).z;
             let [lo, hi] = self.cfg.wiping.force_band;
@@ -270,7 +282,25 @@ impl Episode {
                     && bottom <= SOCKET_HEIGHT - self.cfg.insertion.depth
             }
             TaskKind::Wiping => self.coverage() >= self.cfg.wiping.coverage,
+            TaskKind::Reorientation => {
+                // Held up in the air in a firm grasp, turned by the target.
+                let r = &self.cfg.reorientation;
+                let turned = self.turn_in_hand().to_degrees();
+                p.z > 0.06
+                    && self.grip_force >= FIRM_GRIP
+                    && (turned - r.target_deg).abs() <= r.tolerance_deg
+            }
         }
+    }
+
+    /// How far the object has turned in the grasp (rad, >= 0): the angle between its x axis
+    /// and the hand's x axis, in the plane of the pads (normal to the hand's closing axis).
+    pub fn turn_in_hand(&self) -> f64 {
+        let hand = self.world.arm().pose(crate::arm::EndEffector::Tcp);
+        let v =
+            hand.rotation.inverse() * (self.world.object_pose(self.object).rotation * Vector3::x());
+        let a = v.z.atan2(v.x).abs();
+        a.min(std::f64::consts::PI - a)
     }
 
     /// Whether the time limit is reached.

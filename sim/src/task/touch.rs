@@ -109,6 +109,71 @@ impl Imprint {
     }
 }
 
+/// The orientation of the imprint's edges (rad, from pad x, in (-pi/2, pi/2]): from the
+/// structure tensor of the imprint's mask (the summed outer products of its central-difference
+/// Sobel gradients) over the grid's interior, so the pad's own border, where the imprint is
+/// clipped, contributes no edge. It is what an edge detector on a tactile image gives for an
+/// object that crosses the pad (a bar held near its end, whose long edges run across it),
+/// unbiased by the pad's rectangle where the principal axis of a clipped strip is not.
+/// With `near = Some((angle, window))` only edges within `window` of `angle` count: an
+/// edge tracked from one frame to the next. `None` without touch or without edges.
+pub fn edge_angle(contact: &Contact, near: Option<(f64, f64)>) -> Option<f64> {
+    if contact.normal_force <= 0.0 {
+        return None;
+    }
+    let inv = contact.pose.inverse();
+    let nx = (2.0 * PAD_HALF[0] / STEP).round() as usize;
+    let ny = (2.0 * PAD_HALF[1] / STEP).round() as usize;
+    let mask: Vec<f64> = (0..nx * ny)
+        .map(|k| {
+            let (i, j) = (k / ny, k % ny);
+            let x = -PAD_HALF[0] + (i as f64 + 0.5) * STEP;
+            let y = -PAD_HALF[1] + (j as f64 + 0.5) * STEP;
+            let p = inv * nalgebra::Point3::new(x, y, IMPRINT_DEPTH);
+            f64::from(u8::from(inside(&contact.shape, &p.coords)))
+        })
+        .collect();
+    let m = |i: usize, j: usize| mask[i * ny + j];
+    let (mut jxx, mut jyy, mut jxy) = (0.0, 0.0, 0.0);
+    for i in 1..nx - 1 {
+        for j in 1..ny - 1 {
+            // Sobel: central differences smoothed across, which keeps a staircase edge's
+            // gradient close to the true normal.
+            let gx = (m(i + 1, j - 1) + 2.0 * m(i + 1, j) + m(i + 1, j + 1))
+                - (m(i - 1, j - 1) + 2.0 * m(i - 1, j) + m(i - 1, j + 1));
+            let gy = (m(i - 1, j + 1) + 2.0 * m(i, j + 1) + m(i + 1, j + 1))
+                - (m(i - 1, j - 1) + 2.0 * m(i, j - 1) + m(i + 1, j - 1));
+            if gx == 0.0 && gy == 0.0 {
+                continue;
+            }
+            // Only edges within `window` of `near` (an object's end, at right angles to its
+            // long edges, is left out while the edge is tracked).
+            let edge = gy.atan2(gx) + std::f64::consts::FRAC_PI_2;
+            if let Some((near, window)) = near {
+                if fold(edge - near).abs() > window {
+                    continue;
+                }
+            }
+            jxx += gx * gx;
+            jyy += gy * gy;
+            jxy += gx * gy;
+        }
+    }
+    if jxx + jyy < 64.0 {
+        return None;
+    }
+    // The dominant gradient is normal to the edges.
+    let normal = 0.5 * (2.0 * jxy).atan2(jxx - jyy);
+    Some(fold(normal + std::f64::consts::FRAC_PI_2))
+}
+
+/// An orientation (rad) folded into (-pi/2, pi/2].
+fn fold(a: f64) -> f64 {
+    let pi = std::f64::consts::PI;
+    let r = a.rem_euclid(pi);
+    if r > 0.5 * pi { r - pi } else { r }
+}
+
 /// Whether the body-frame point `p` lies inside `shape`.
 fn inside(shape: &Shape, p: &nalgebra::Vector3<f64>) -> bool {
     match shape {
@@ -192,6 +257,15 @@ mod tests {
             "{cx} {cy}"
         );
         assert!((im.area - 0.016 * 0.016).abs() < 0.2 * 0.016 * 0.016);
+        // The edge of a bar crossing the pad gives its angle without the clipping's bias.
+        for deg in [-60.0f64, -30.0, 0.0, 20.0, 45.0, 70.0] {
+            let mut c = bar_contact(0.0, deg.to_radians());
+            c.pose.translation.y = 0.008;
+            let a = edge_angle(&c, None)
+                .expect("the bar's edge crosses the pad")
+                .to_degrees();
+            assert!((a - deg).abs() < 2.0, "{deg} deg read as {a} from the edge");
+        }
         // No force, no imprint.
         c.normal_force = 0.0;
         assert_eq!(Imprint::of(&c).centroid, None);

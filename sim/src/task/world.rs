@@ -238,6 +238,12 @@ impl TaskWorld {
         Vector3::new(v.x as f64, v.y as f64, v.z as f64)
     }
 
+    /// The angular speed of object `i` (rad/s).
+    pub fn object_angular_speed(&self, i: usize) -> f64 {
+        let w = self.sim.world().bodies[self.objects[i].body].angvel();
+        (w.x as f64).hypot(w.y as f64).hypot(w.z as f64)
+    }
+
     /// The scene's boxes.
     pub fn objects(&self) -> &[TaskObject] {
         &self.objects
