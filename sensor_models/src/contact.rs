@@ -124,15 +124,43 @@ impl Relief<'_> {
     }
 
     /// The relief sampled at every cell centre of `grid`, row-major (`ny` rows of `nx`).
+    ///
+    /// Only the centres inside the [`Relief::footprint`] box (grown by 1 nm, far beyond the
+    /// rounding of either computation) are traced; every line outside it misses the solid,
+    /// so the result is the same as tracing them all.
     pub fn sample(&self, grid: &Grid) -> Vec<f64> {
+        const MARGIN: f64 = 1e-9;
+        let [x_min, x_max, y_min, y_max] = self.footprint();
         let mut out = Vec::with_capacity(grid.nx * grid.ny);
         for j in 0..grid.ny {
             let y = grid.y(j);
+            let row_in = y >= y_min - MARGIN && y <= y_max + MARGIN;
             for i in 0..grid.nx {
-                out.push(self.at(grid.x(i), y));
+                let x = grid.x(i);
+                out.push(if row_in && x >= x_min - MARGIN && x <= x_max + MARGIN {
+                    self.at(x, y)
+                } else {
+                    f64::INFINITY
+                });
             }
         }
         out
+    }
+
+    /// The box `[x_min, x_max, y_min, y_max]` (pad frame, m) that holds the indentor's
+    /// shadow on the pad along the pad normal, from the solid's support points along pad
+    /// +-x and +-y: exact for the convex solids (and the ring, whose hull is its outer
+    /// cylinder), so a line outside the box misses the solid.
+    pub fn footprint(&self) -> [f64; 4] {
+        let pose = &self.contact.pose;
+        let along =
+            |d: Vector3<f64>| pose * self.contact.shape.support_point(&(self.inv.rotation * d));
+        [
+            along(-Vector3::x()).x,
+            along(Vector3::x()).x,
+            along(-Vector3::y()).y,
+            along(Vector3::y()).y,
+        ]
     }
 }
 

@@ -14,32 +14,39 @@ use crate::contact::Contact;
 /// - Sliding (gross slip): every cell carries its full kinetic friction `friction * p`,
 ///   along the slip (or, if no slip was recorded, along the tangential force).
 pub fn traction(contact: &Contact, p: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let [cx, cy] = traction_per_pressure(contact);
+    (
+        p.iter().map(|v| v * cx).collect(),
+        p.iter().map(|v| v * cy).collect(),
+    )
+}
+
+/// The traction of [`traction`] per unit pressure, along pad x and y (dimensionless): both
+/// regimes carry the tangential load in proportion to the pressure, `q = c p`, which lets a
+/// model transform the pressure alone and scale its spectrum (see
+/// [`crate::elastic::HalfSpace::displacement_of_pressure`]).
+pub fn traction_per_pressure(contact: &Contact) -> [f64; 2] {
     let friction = contact.friction;
     let [fx, fy] = contact.tangential_force;
     let f_t = fx.hypot(fy);
     let limit = friction * contact.normal_force;
     let (sx, sy) = (contact.slip[0], contact.slip[1]);
     let s = sx.hypot(sy);
-    // Traction per unit pressure along x and y.
-    let (cx, cy) = if contact.normal_force <= 0.0 {
-        (0.0, 0.0)
+    if contact.normal_force <= 0.0 {
+        [0.0, 0.0]
     } else if contact.sliding && (s > 0.0 || f_t > 0.0) {
         let (ux, uy) = if s > 0.0 {
             (sx / s, sy / s)
         } else {
             (fx / f_t, fy / f_t)
         };
-        (friction * ux, friction * uy)
+        [friction * ux, friction * uy]
     } else if f_t > 0.0 {
         let scale = f_t.min(limit) / f_t / contact.normal_force;
-        (fx * scale, fy * scale)
+        [fx * scale, fy * scale]
     } else {
-        (0.0, 0.0)
-    };
-    (
-        p.iter().map(|v| v * cx).collect(),
-        p.iter().map(|v| v * cy).collect(),
-    )
+        [0.0, 0.0]
+    }
 }
 
 #[cfg(test)]

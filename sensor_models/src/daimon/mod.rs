@@ -7,28 +7,39 @@
 //! solver grid ([`HalfSpace::solve`], Polonsky-Keer), so the approach follows from the grasp
 //! force through the layer's stiffness: Hertz-like (`F ~ d^(3/2)` for a ball) while the
 //! contact is small against the thickness, stiffer as it widens. The tangential load is
-//! spread over the contact ([`traction`]) and the surface displacement of pressure and
+//! spread over the contact ([`crate::traction`]) and the surface displacement of pressure and
 //! traction together comes from the layer's normal, tangential and coupling kernels; far from
 //! the contact the nearly incompressible gel bulges slightly instead of sinking as a
 //! half-space would. The solver grid is then resampled to the 224 x 224 output, where the gel
 //! is re-clamped to the indentor's exact relief inside the contact (the surface cannot pass
 //! through the rigid body), and the camera and the vendor's reconstruction add blur, spatially
 //! correlated depth and shear errors, and depth quantization.
+//!
+//! Cost (`examples/daimon_frames.rs` times it): the contact solve iterates on the box of the
+//! solver grid that the indentor covers, with FFTs sized to that box; the displacement field
+//! of the whole grid takes one real-to-complex transform of the pressure (the traction is a
+//! multiple of it) and one inverse per field; the camera's convolutions are vectorized. The
+//! arithmetic is the straightforward path's up to the rounding of the transforms, which a
+//! test (`tests.rs`, against `reference.rs`) pins to well within the quantization step.
 
 use std::path::Path;
 
-use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
 use crate::SensorModel;
 use crate::contact::{Contact, Grid};
-use crate::elastic::{HalfSpace, HalfSpaceSolution};
+use crate::elastic::{ContactSolution, HalfSpace, HalfSpaceSolution};
 use crate::error::ParamError;
 use crate::observation::{DAIMON_SIZE, DaimonObservation, Observation, SensorKind};
 use crate::params::{Checker, SensorParams};
-use crate::traction::traction;
+use crate::traction::traction_per_pressure;
+
+mod camera;
+mod composite;
+
+use camera::{CameraScratch, blur_mm, correlated_noise, gaussian_taps};
+pub use composite::{COMPOSITE_SHAPE, composite};
 
 /// Every Daimon model parameter (`assets/sensors/daimon.toml` documents each).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -171,9 +182,15 @@ impl Daimon {
         )
     }
 
-    fn solve(&self, contact: &Contact) -> HalfSpaceSolution {
-        let relief = contact.relief().sample(self.solver.grid());
-        self.solver.solve(
+    /// The contact's pressure and approach on the solver grid, and the solve's iterations.
+    fn solve(&self, contact: &Contact) -> (ContactSolution, usize) {
+        let grid = self.solver.grid();
+        if !contact.is_touching() {
+            // No load: no pressure, whatever the relief.
+            return self.solver.solve_pressure(&[], 0.0, 0.0, 0);
+        }
+        let relief = contact.relief().sample(grid);
+        self.solver.solve_pressure(
             &relief,
             contact.normal_force,
             self.params.solver_tolerance,
@@ -184,24 +201,43 @@ impl Daimon {
     /// The noise-free deformation field of `contact`.
     pub fn field(&self, contact: &Contact) -> DaimonField {
         let n_out = DAIMON_SIZE * DAIMON_SIZE;
-        // Without contact the solve returns at once with zero pressure.
-        let solution = self.solve(contact);
-        if !contact.is_touching() {
-            return DaimonField {
-                solution,
-                depth: vec![0.0; n_out],
-                shear_x: vec![0.0; n_out],
-                shear_y: vec![0.0; n_out],
-            };
+        let mut f = Frame::default();
+        let (solved, iterations) = self.deform(contact, &mut f);
+        let uz = if iterations == 0 {
+            vec![0.0; self.solver.grid().len()]
+        } else {
+            self.solver.normal_displacement(&solved.pressure)
+        };
+        let field = |v: Vec<f64>| if iterations == 0 { vec![0.0; n_out] } else { v };
+        DaimonField {
+            solution: HalfSpaceSolution {
+                contact: solved,
+                uz,
+                iterations,
+            },
+            depth: field(f.depth),
+            shear_x: field(f.shear_x),
+            shear_y: field(f.shear_y),
         }
-        let p = &solution.contact.pressure;
-        let (qx, qy) = traction(contact, p);
-        let disp = self.solver.displacement(p, &qx, &qy);
+    }
+
+    /// The contact solve and, when it touches (iterations > 0), the noise-free depth and
+    /// shear on the output grid, into `f` (left as it was otherwise).
+    fn deform(&self, contact: &Contact, f: &mut Frame) -> (ContactSolution, usize) {
+        let (solved, iterations) = self.solve(contact);
+        if iterations == 0 {
+            return (solved, iterations);
+        }
+        let p = &solved.pressure;
+        let disp = self
+            .solver
+            .displacement_of_pressure(p, traction_per_pressure(contact));
         let coarse = *self.solver.grid();
         let out = self.output_grid();
-        let mut depth = upsample(&disp.uz, &coarse, &out);
-        let shear_x = upsample(&disp.ux, &coarse, &out);
-        let shear_y = upsample(&disp.uy, &coarse, &out);
+        let resample = Resample::new(&coarse, &out);
+        resample.apply(&disp.uz, &mut f.along_x, &mut f.depth);
+        resample.apply(&disp.ux, &mut f.along_x, &mut f.shear_x);
+        resample.apply(&disp.uy, &mut f.along_x, &mut f.shear_y);
         // Inside (and just around) the contact the gel takes the indentor's exact shape at the
         // output resolution: depth >= approach - relief wherever the indentor is lower.
         let touching = dilate(
@@ -210,57 +246,124 @@ impl Daimon {
             coarse.ny,
         );
         let relief = contact.relief();
-        let approach = solution.contact.approach;
+        let approach = solved.approach;
         let scale = coarse.nx as f64 / out.nx as f64;
+        let depth = &mut f.depth;
         for j in 0..out.ny {
             let cj = ((j as f64 + 0.5) * scale) as usize;
+            let row = &touching[cj.min(coarse.ny - 1) * coarse.nx..][..coarse.nx];
+            if !row.iter().any(|&t| t) {
+                continue;
+            }
+            let y = out.y(j);
             for i in 0..out.nx {
                 let ci = ((i as f64 + 0.5) * scale) as usize;
-                if touching[cj.min(coarse.ny - 1) * coarse.nx + ci.min(coarse.nx - 1)] {
+                if row[ci.min(coarse.nx - 1)] {
                     let k = j * out.nx + i;
-                    depth[k] = depth[k].max(approach - relief.at(out.x(i), out.y(j)));
+                    depth[k] = depth[k].max(approach - relief.at(out.x(i), y));
                 }
             }
         }
-        DaimonField {
-            solution,
-            depth,
-            shear_x,
-            shear_y,
-        }
+        (solved, iterations)
     }
 
     /// The observation the camera and vendor software would report for `field`.
     pub fn image(&self, field: &DaimonField, rng: &mut ChaCha8Rng) -> DaimonObservation {
+        let mut f = Frame::default();
+        let fields = [&field.depth[..], &field.shear_x, &field.shear_y];
+        self.camera(Some(fields), rng, &mut f.channels, &mut f.camera)
+    }
+
+    /// The camera and the reconstruction over the noise-free depth and shear `fields` (m;
+    /// `None`: all zero), with the buffers `channels` and `s`.
+    ///
+    /// Compiled twice, for the baseline x86-64 (SSE2) and for AVX2, and the AVX2 build run
+    /// where the CPU has it: twice the vector width for the convolutions, the same results
+    /// to the bit (IEEE operations lane by lane, and Rust never fuses a multiply and an add).
+    fn camera(
+        &self,
+        fields: Option<[&[f64]; 3]>,
+        rng: &mut ChaCha8Rng,
+        channels: &mut Vec<f32>,
+        s: &mut CameraScratch,
+    ) -> DaimonObservation {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { self.camera_avx2(fields, rng, channels, s) };
+        }
+        self.camera_generic(fields, rng, channels, s)
+    }
+
+    /// [`Daimon::camera`] compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn camera_avx2(
+        &self,
+        fields: Option<[&[f64]; 3]>,
+        rng: &mut ChaCha8Rng,
+        channels: &mut Vec<f32>,
+        s: &mut CameraScratch,
+    ) -> DaimonObservation {
+        self.camera_generic(fields, rng, channels, s)
+    }
+
+    /// The body of [`Daimon::camera`], inlined into each build.
+    #[inline(always)]
+    fn camera_generic(
+        &self,
+        fields: Option<[&[f64]; 3]>,
+        rng: &mut ChaCha8Rng,
+        channels: &mut Vec<f32>,
+        s: &mut CameraScratch,
+    ) -> DaimonObservation {
         let n = DAIMON_SIZE;
-        let to_mm = |v: &[f64]| v.iter().map(|x| (x * 1e3) as f32).collect::<Vec<f32>>();
-        let mut depth = blur(&to_mm(&field.depth), n, &self.blur);
-        let mut sx = blur(&to_mm(&field.shear_x), n, &self.blur);
-        let mut sy = blur(&to_mm(&field.shear_y), n, &self.blur);
         let p = &self.params;
+        channels.resize(3 * n * n, 0.0);
+        let (depth, shear) = channels.split_at_mut(n * n);
+        let (sx, sy) = shear.split_at_mut(n * n);
+        match fields {
+            Some(fields) => {
+                for (src, dst) in fields.into_iter().zip([&mut *depth, &mut *sx, &mut *sy]) {
+                    blur_mm(src, n, &self.blur, dst, s);
+                }
+            }
+            None => {
+                for dst in [&mut *depth, &mut *sx, &mut *sy] {
+                    dst.fill(0.0);
+                }
+            }
+        }
         let step = p.depth_step_mm as f32;
         // The reconstruction's errors: one correlated field per channel, drawn in the order
-        // depth, shear x, shear y.
+        // depth, shear x, shear y, each added to its channel.
         let px_mm = p.width * 1e3 / n as f64;
         let sigma_px = 0.5 * p.noise_correlation_mm / px_mm;
-        let noise_depth = correlated_noise(n, sigma_px, rng);
-        for (v, e) in depth.iter_mut().zip(noise_depth) {
-            let noisy = *v + p.depth_noise_mm as f32 * e;
+        let mut noise = std::mem::take(&mut s.noise);
+        noise.resize(n * n, 0.0);
+        correlated_noise(n, sigma_px, rng, &mut noise, s);
+        let depth_noise = p.depth_noise_mm as f32;
+        for (v, &e) in depth.iter_mut().zip(&noise) {
+            let noisy = *v + depth_noise * e;
             *v = if step > 0.0 {
-                (noisy / step).round() * step
+                camera::round(noisy / step) * step
             } else {
                 noisy
             };
         }
-        for channel in [&mut sx, &mut sy] {
-            let noise = correlated_noise(n, sigma_px, rng);
-            for (v, e) in channel.iter_mut().zip(noise) {
-                *v += p.shear_noise_mm as f32 * e;
+        let shear_noise = p.shear_noise_mm as f32;
+        for channel in [sx, sy] {
+            correlated_noise(n, sigma_px, rng, &mut noise, s);
+            for (v, &e) in channel.iter_mut().zip(&noise) {
+                *v += shear_noise * e;
             }
         }
-        let mut image = Vec::with_capacity(n * n * 3);
-        for k in 0..n * n {
-            image.extend_from_slice(&[depth[k], sx[k], sy[k]]);
+        s.noise = noise;
+        let mut image = vec![0.0f32; n * n * 3];
+        let (depth, shear) = channels.split_at(n * n);
+        let (sx, sy) = shear.split_at(n * n);
+        for (k, px) in image.chunks_exact_mut(3).enumerate() {
+            px.copy_from_slice(&[depth[k], sx[k], sy[k]]);
         }
         DaimonObservation { image }
     }
@@ -270,7 +373,8 @@ impl Daimon {
     /// deformation magnitude (top right), shear as hue = direction and value = magnitude
     /// (bottom left), and the printed marker grid displaced by the shear field, as the
     /// camera sees it (bottom right). Fixed full scales (parameters), not per-frame
-    /// normalization, so intensities are comparable across frames.
+    /// normalization, so intensities are comparable across frames. Not part of
+    /// [`SensorModel::observe`]: computed only when asked for.
     pub fn composite(&self, obs: &DaimonObservation) -> Vec<u8> {
         composite(obs, &self.params)
     }
@@ -282,15 +386,31 @@ impl SensorModel for Daimon {
     }
 
     fn observe(&self, contact: &Contact, rng: &mut ChaCha8Rng) -> Observation {
-        Observation::Daimon(self.image(&self.field(contact), rng))
+        // `image(&field(contact))`, on this thread's buffers and without the parts of the
+        // field that the observation does not show (the solver grid's normal displacement).
+        FRAME.with(|cell| {
+            let mut fresh = Frame::default();
+            let mut held = cell.try_borrow_mut();
+            let f = match held.as_mut() {
+                Ok(f) => &mut **f,
+                Err(_) => &mut fresh,
+            };
+            let (_, iterations) = self.deform(contact, f);
+            let Frame {
+                depth,
+                shear_x,
+                shear_y,
+                channels,
+                camera,
+                ..
+            } = f;
+            let fields = (iterations > 0).then_some([&depth[..], &shear_x[..], &shear_y[..]]);
+            Observation::Daimon(self.camera(fields, rng, channels, camera))
+        })
     }
 
     fn indentation(&self, contact: &Contact) -> f64 {
-        if contact.is_touching() {
-            self.solve(contact).contact.approach
-        } else {
-            0.0
-        }
+        self.solve(contact).0.approach
     }
 
     fn force_at_indentation(&self, contact: &Contact, depth: f64) -> f64 {
@@ -320,25 +440,95 @@ pub(crate) fn bisect_force(approach: impl Fn(f64) -> f64, depth: f64) -> f64 {
     (0.5 * (lo + hi)).exp()
 }
 
-/// Bilinear resampling of a cell-centred field from `from` to `to` (same extent).
-fn upsample(v: &[f64], from: &Grid, to: &Grid) -> Vec<f64> {
-    let mut out = Vec::with_capacity(to.len());
-    let (sx, sy) = (from.nx as f64 / to.nx as f64, from.ny as f64 / to.ny as f64);
-    for j in 0..to.ny {
-        let fy = ((j as f64 + 0.5) * sy - 0.5).clamp(0.0, (from.ny - 1) as f64);
-        let (y0, ty) = (fy.floor() as usize, fy.fract());
-        let y1 = (y0 + 1).min(from.ny - 1);
-        for i in 0..to.nx {
-            let fx = ((i as f64 + 0.5) * sx - 0.5).clamp(0.0, (from.nx - 1) as f64);
-            let (x0, tx) = (fx.floor() as usize, fx.fract());
-            let x1 = (x0 + 1).min(from.nx - 1);
-            let at = |x: usize, y: usize| v[y * from.nx + x];
-            let top = at(x0, y0) * (1.0 - tx) + at(x1, y0) * tx;
-            let bot = at(x0, y1) * (1.0 - tx) + at(x1, y1) * tx;
-            out.push(top * (1.0 - ty) + bot * ty);
+/// The buffers of one frame, some 3 MB, kept per thread between frames ([`FRAME`]): fresh
+/// allocations of that size cost more in page faults than the frame's arithmetic.
+#[derive(Debug, Default)]
+struct Frame {
+    /// Noise-free depth and shear on the output grid (m).
+    depth: Vec<f64>,
+    shear_x: Vec<f64>,
+    shear_y: Vec<f64>,
+    /// Resampling's rows interpolated along x.
+    along_x: Vec<f64>,
+    /// The three camera channels (mm), one after the other.
+    channels: Vec<f32>,
+    camera: CameraScratch,
+}
+
+thread_local! {
+    /// This thread's frame buffers.
+    static FRAME: std::cell::RefCell<Frame> = std::cell::RefCell::default();
+}
+
+/// Bilinear resampling of cell-centred fields from one grid to another of the same extent,
+/// with the weights of each output row and column computed once.
+struct Resample {
+    from: Grid,
+    to: Grid,
+    /// Per output column: the two source columns and the weight of the second.
+    cols: Vec<(usize, usize, f64)>,
+    /// Per output row: the two source rows and the weight of the second.
+    rows: Vec<(usize, usize, f64)>,
+}
+
+impl Resample {
+    fn new(from: &Grid, to: &Grid) -> Self {
+        let axis = |n_from: usize, n_to: usize| -> Vec<(usize, usize, f64)> {
+            let s = n_from as f64 / n_to as f64;
+            (0..n_to)
+                .map(|i| {
+                    let f = ((i as f64 + 0.5) * s - 0.5).clamp(0.0, (n_from - 1) as f64);
+                    let i0 = f.floor() as usize;
+                    (i0, (i0 + 1).min(n_from - 1), f.fract())
+                })
+                .collect()
+        };
+        Self {
+            from: *from,
+            to: *to,
+            cols: axis(from.nx, to.nx),
+            rows: axis(from.ny, to.ny),
         }
     }
-    out
+
+    /// `v` (on `from`) resampled onto `to`: each source row interpolated along x once, then
+    /// adjacent rows blended (the same products and sums as interpolating pixel by pixel).
+    fn apply(&self, v: &[f64], along_x: &mut Vec<f64>, out: &mut Vec<f64>) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { self.apply_avx2(v, along_x, out) };
+        }
+        self.apply_generic(v, along_x, out)
+    }
+
+    /// [`Resample::apply`] compiled for AVX2 (the same results, as for the camera).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn apply_avx2(&self, v: &[f64], along_x: &mut Vec<f64>, out: &mut Vec<f64>) {
+        self.apply_generic(v, along_x, out)
+    }
+
+    #[inline(always)]
+    fn apply_generic(&self, v: &[f64], along_x: &mut Vec<f64>, out: &mut Vec<f64>) {
+        let (nx, tx) = (self.from.nx, self.to.nx);
+        along_x.resize(self.from.ny * tx, 0.0);
+        out.resize(self.to.len(), 0.0);
+        for (src, dst) in v.chunks_exact(nx).zip(along_x.chunks_exact_mut(tx)) {
+            for (d, &(x0, x1, t)) in dst.iter_mut().zip(&self.cols) {
+                *d = src[x0] * (1.0 - t) + src[x1] * t;
+            }
+        }
+        for (o, &(y0, y1, t)) in out.chunks_exact_mut(tx).zip(&self.rows) {
+            let (top, bot) = (
+                &along_x[y0 * tx..(y0 + 1) * tx],
+                &along_x[y1 * tx..(y1 + 1) * tx],
+            );
+            for ((o, a), b) in o.iter_mut().zip(top).zip(bot) {
+                *o = a * (1.0 - t) + b * t;
+            }
+        }
+    }
 }
 
 /// A mask grown by one cell in each direction.
@@ -368,208 +558,7 @@ fn dilate(mask: &[bool], nx: usize, ny: usize) -> Vec<bool> {
     out
 }
 
-/// Normalized Gaussian taps for standard deviation `sigma` (px); a single tap when 0.
-fn gaussian_taps(sigma: f64) -> Vec<f32> {
-    if sigma <= 0.0 {
-        return vec![1.0];
-    }
-    let r = (3.0 * sigma).ceil() as i64;
-    let taps: Vec<f64> = (-r..=r)
-        .map(|k| (-(k * k) as f64 / (2.0 * sigma * sigma)).exp())
-        .collect();
-    let s: f64 = taps.iter().sum();
-    taps.iter().map(|t| (t / s) as f32).collect()
-}
-
-/// Separable blur of an `n x n` image with edge clamping.
-fn blur(img: &[f32], n: usize, taps: &[f32]) -> Vec<f32> {
-    if taps.len() == 1 || img.iter().all(|&v| v == 0.0) {
-        return img.to_vec();
-    }
-    let r = taps.len() / 2;
-    // Horizontal pass on a row padded by clamping, then the vertical pass on padded rows.
-    let mut tmp = vec![0.0f32; n * n];
-    let mut line = vec![0.0f32; n + 2 * r];
-    for j in 0..n {
-        let row = &img[j * n..(j + 1) * n];
-        line[..r].fill(row[0]);
-        line[r..r + n].copy_from_slice(row);
-        line[r + n..].fill(row[n - 1]);
-        for (i, out) in tmp[j * n..(j + 1) * n].iter_mut().enumerate() {
-            *out = taps
-                .iter()
-                .zip(&line[i..i + taps.len()])
-                .map(|(t, v)| t * v)
-                .sum();
-        }
-    }
-    let mut dst = vec![0.0f32; n * n];
-    for j in 0..n {
-        let out = &mut dst[j * n..(j + 1) * n];
-        for (k, t) in taps.iter().enumerate() {
-            let src = (j + k).saturating_sub(r).min(n - 1);
-            for (o, v) in out.iter_mut().zip(&tmp[src * n..(src + 1) * n]) {
-                *o += t * v;
-            }
-        }
-    }
-    dst
-}
-
-/// A stationary Gaussian random field on an `n x n` image, unit variance, with Gaussian
-/// autocorrelation `exp(-r^2 / (4 sigma_px^2))` (white noise blurred by a Gaussian of standard
-/// deviation `sigma_px` px, so the 1/e correlation length is `2 sigma_px`); white noise when
-/// `sigma_px` is below half a pixel.
-///
-/// Cheap: the white noise is drawn and blurred on a grid `c = floor(sigma_px / 2)` times
-/// coarser (a separable blur, "valid" convolution over a margin, so the field is stationary up
-/// to the edges) and interpolated bilinearly, with the interpolation's slight variance loss
-/// between nodes compensated exactly. Draws `(m + 2 r)^2` standard normals from `rng`, row by
-/// row, `m ~ n / c` nodes and `r` the blur radius.
-fn correlated_noise(n: usize, sigma_px: f64, rng: &mut ChaCha8Rng) -> Vec<f32> {
-    if sigma_px < 0.5 {
-        return (0..n * n)
-            .map(|_| rng.sample::<f32, _>(StandardNormal))
-            .collect();
-    }
-    let c = ((sigma_px / 2.0).floor() as usize).max(1);
-    let taps = gaussian_taps(sigma_px / c as f64);
-    let r = taps.len() / 2;
-    // Coarse nodes at fine pixels 0, c, 2c, ...; one more for the last interpolation cell.
-    let m = (n - 1) / c + 2;
-    let w = m + 2 * r;
-    let white: Vec<f32> = (0..w * w)
-        .map(|_| rng.sample::<f32, _>(StandardNormal))
-        .collect();
-    // Horizontal then vertical valid convolution: w x w -> w x m -> m x m.
-    let mut tmp = vec![0.0f32; w * m];
-    for j in 0..w {
-        let row = &white[j * w..(j + 1) * w];
-        for (i, o) in tmp[j * m..(j + 1) * m].iter_mut().enumerate() {
-            *o = taps.iter().zip(&row[i..]).map(|(t, v)| t * v).sum();
-        }
-    }
-    let mut coarse = vec![0.0f32; m * m];
-    for (k, t) in taps.iter().enumerate() {
-        for j in 0..m {
-            let src = &tmp[(j + k) * m..(j + k + 1) * m];
-            for (o, v) in coarse[j * m..(j + 1) * m].iter_mut().zip(src) {
-                *o += t * v;
-            }
-        }
-    }
-    // Unit variance: the blurred field's variance is (sum of squared taps)^2; its
-    // correlation between neighbouring nodes is rho1.
-    let s2: f32 = taps.iter().map(|t| t * t).sum();
-    let rho1 = taps.windows(2).map(|p| p[0] * p[1]).sum::<f32>() / s2;
-    // Bilinear weights along one axis for each fine index, with the 1-D variance of the
-    // interpolated value (1-u)^2 + u^2 + 2 u (1-u) rho1 folded into the normalisation (the
-    // correlation is separable, so the 2-D variance is the product).
-    let axis: Vec<(usize, f32, f32)> = (0..n)
-        .map(|i| {
-            let (i0, u) = (i / c, (i % c) as f32 / c as f32);
-            let var = (1.0 - u).powi(2) + u * u + 2.0 * u * (1.0 - u) * rho1;
-            let norm = 1.0 / var.sqrt();
-            (i0, (1.0 - u) * norm, u * norm)
-        })
-        .collect();
-    let mut out = Vec::with_capacity(n * n);
-    for &(j0, a0, a1) in &axis {
-        let (r0, r1) = (
-            &coarse[j0 * m..(j0 + 1) * m],
-            &coarse[(j0 + 1) * m..(j0 + 2) * m],
-        );
-        for &(i0, b0, b1) in &axis {
-            let v = a0 * (b0 * r0[i0] + b1 * r0[i0 + 1]) + a1 * (b0 * r1[i0] + b1 * r1[i0 + 1]);
-            out.push(v / s2);
-        }
-    }
-    out
-}
-
-/// Height and width of the composite visualization (px).
-pub const COMPOSITE_SHAPE: (usize, usize) = (240, 320);
-
-/// The composite of [`Daimon::composite`], from the parameters alone.
-pub fn composite(obs: &DaimonObservation, params: &DaimonParams) -> Vec<u8> {
-    let depth_fs = params.composite_depth_full_scale_mm;
-    let shear_fs = params.composite_shear_full_scale_mm;
-    let gel_width_mm = params.width * 1e3;
-    let (h, w) = COMPOSITE_SHAPE;
-    let (ph, pw) = (h / 2, w / 2);
-    let n = DAIMON_SIZE;
-    let mut out = vec![0u8; h * w * 3];
-    let sample = |c: usize, u: f64, v: f64| -> f64 {
-        // (u, v) in [0, 1): position in the gel image; nearest pixel.
-        let i = ((u * n as f64) as usize).min(n - 1);
-        let j = ((v * n as f64) as usize).min(n - 1);
-        obs.image[(j * n + i) * 3 + c] as f64
-    };
-    let mut put = |x: usize, y: usize, rgb: [u8; 3]| {
-        let k = (y * w + x) * 3;
-        out[k..k + 3].copy_from_slice(&rgb);
-    };
-    let unit = |v: f64| (v.clamp(0.0, 1.0) * 255.0).round() as u8;
-    // Panel coordinates: the gel (a square) is shown stretched to the 160 x 120 panel.
-    for py in 0..ph {
-        for px in 0..pw {
-            let (u, v) = ((px as f64 + 0.5) / pw as f64, (py as f64 + 0.5) / ph as f64);
-            let (d, sx, sy) = (sample(0, u, v), sample(1, u, v), sample(2, u, v));
-            // Depth: a black-red-yellow-white heat ramp.
-            let t = d / depth_fs;
-            put(px, py, crate::colormap::heat(t));
-            // Deformation magnitude, grey.
-            let m = (d * d + sx * sx + sy * sy).sqrt() / depth_fs;
-            let g = unit(m);
-            put(pw + px, py, [g, g, g]);
-            // Shear: hue = direction, value = magnitude.
-            let s = sx.hypot(sy) / shear_fs;
-            put(px, ph + py, hsv(sy.atan2(sx), 1.0, s.min(1.0)));
-        }
-    }
-    // Markers: a 12 x 9 grid of dots printed on the gel, moved by the shear field
-    // (exaggerated 10x so that tenths of a millimetre show), brighter where pressed.
-    const EXAGGERATE: f64 = 10.0;
-    for my in 0..9 {
-        for mx in 0..12 {
-            let (u, v) = ((mx as f64 + 0.5) / 12.0, (my as f64 + 0.5) / 9.0);
-            let (d, sx, sy) = (sample(0, u, v), sample(1, u, v), sample(2, u, v));
-            let cx = (u + EXAGGERATE * sx / gel_width_mm) * pw as f64;
-            let cy = (v + EXAGGERATE * sy / gel_width_mm) * ph as f64;
-            let b = unit(0.5 + 0.5 * d / depth_fs);
-            for dy in -2i64..=2 {
-                for dx in -2i64..=2 {
-                    if dx * dx + dy * dy > 5 {
-                        continue;
-                    }
-                    let (x, y) = (cx as i64 + dx, cy as i64 + dy);
-                    if x >= 0 && y >= 0 && (x as usize) < pw && (y as usize) < ph {
-                        put(pw + x as usize, ph + y as usize, [b, b, b]);
-                    }
-                }
-            }
-        }
-    }
-    out
-}
-
-/// HSV to RGB bytes, hue in radians.
-fn hsv(hue: f64, s: f64, v: f64) -> [u8; 3] {
-    let h = (hue.rem_euclid(std::f64::consts::TAU) / std::f64::consts::TAU) * 6.0;
-    let c = v * s;
-    let x = c * (1.0 - ((h % 2.0) - 1.0).abs());
-    let (r, g, b) = match h as u32 {
-        0 => (c, x, 0.0),
-        1 => (x, c, 0.0),
-        2 => (0.0, c, x),
-        3 => (0.0, x, c),
-        4 => (x, 0.0, c),
-        _ => (c, 0.0, x),
-    };
-    let m = v - c;
-    let b8 = |t: f64| ((t + m).clamp(0.0, 1.0) * 255.0).round() as u8;
-    [b8(r), b8(g), b8(b)]
-}
-
+#[cfg(test)]
+mod reference;
 #[cfg(test)]
 mod tests;

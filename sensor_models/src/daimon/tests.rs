@@ -299,3 +299,187 @@ fn composite_has_the_policy_shape_and_shows_the_contact() {
         px(2, 2)
     );
 }
+
+/// Contacts that exercise every branch of the frame: point, edge and area contacts, tilted
+/// and off-centre solids, one partly off the pad, sticking and sliding tangential loads, a
+/// light touch, and none.
+fn agreement_contacts() -> Vec<(&'static str, Contact)> {
+    use nalgebra::Vector3;
+    let id = UnitQuaternion::identity();
+    let side = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), std::f64::consts::FRAC_PI_2);
+    let tilt = UnitQuaternion::from_euler_angles(0.3, -0.2, 0.7);
+    let mut sliding = ball(3.0);
+    sliding.slip = [0.4e-3, -0.9e-3];
+    sliding.sliding = true;
+    let mut sticking = ball(2.0);
+    sticking.tangential_force = [0.3, 0.5];
+    vec![
+        ("none", ball(0.0)),
+        ("light ball", ball(0.2)),
+        (
+            "off-centre ball",
+            Contact::pressed(Shape::Sphere { radius: 0.004 }, id, [0.001, -0.002], 3.0),
+        ),
+        (
+            "cylinder",
+            Contact::pressed(
+                Shape::Cylinder {
+                    radius: 0.004,
+                    half_length: 0.015,
+                },
+                side,
+                [0.0, 0.0],
+                3.0,
+            ),
+        ),
+        (
+            "square",
+            Contact::pressed(
+                Shape::Cuboid {
+                    half_extents: [0.006, 0.006, 0.01],
+                },
+                id,
+                [0.0, 0.0],
+                3.0,
+            ),
+        ),
+        (
+            "tilted ring",
+            Contact::pressed(
+                Shape::Ring {
+                    outer_radius: 0.006,
+                    inner_radius: 0.004,
+                    half_length: 0.01,
+                },
+                UnitQuaternion::from_euler_angles(0.05, 0.0, 0.0),
+                [-0.002, 0.001],
+                4.0,
+            ),
+        ),
+        (
+            "tilted prism",
+            Contact::pressed(
+                Shape::Prism {
+                    vertices: vec![[-0.004, -0.003], [0.005, -0.002], [0.0, 0.005]],
+                    half_length: 0.008,
+                },
+                tilt,
+                [0.002, 0.0],
+                2.5,
+            ),
+        ),
+        (
+            "ellipsoid off the edge",
+            Contact::pressed(
+                Shape::Ellipsoid {
+                    semi_axes: [0.006, 0.003, 0.004],
+                },
+                tilt,
+                [0.011, -0.004],
+                1.5,
+            ),
+        ),
+        ("sliding ball", sliding),
+        ("sticking ball", sticking),
+    ]
+}
+
+#[test]
+fn the_fast_frame_agrees_with_the_unoptimized_one_within_the_quantization_step() {
+    let m = Daimon::new(DaimonParams::builtin());
+    let slow = reference::ReferenceDaimon::new(&m);
+    let step = m.params().depth_step_mm as f32;
+    for (name, c) in agreement_contacts() {
+        let (fast, refr) = (m.field(&c), slow.field(&c));
+        // The solve: the same iterations and, up to the rounding of the transforms, the
+        // same pressure and approach.
+        assert_eq!(fast.solution.iterations, refr.solution.iterations, "{name}");
+        let (a, b) = (
+            fast.solution.contact.approach,
+            refr.solution.contact.approach,
+        );
+        assert!(
+            (a - b).abs() <= 1e-9 * b.abs(),
+            "{name}: approach {a} vs {b}"
+        );
+        let max_diff = |x: &[f64], y: &[f64]| {
+            x.iter()
+                .zip(y)
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0, f64::max)
+        };
+        let p_peak = refr
+            .solution
+            .contact
+            .pressure
+            .iter()
+            .cloned()
+            .fold(0.0, f64::max);
+        let dp = max_diff(
+            &fast.solution.contact.pressure,
+            &refr.solution.contact.pressure,
+        );
+        assert!(
+            dp <= 1e-9 * p_peak.max(1.0),
+            "{name}: pressure {dp} Pa of {p_peak}"
+        );
+        // The noise-free field on the output grid, to a millionth of the quantization step.
+        let tol_m = 1e-6 * step as f64 * 1e-3;
+        for (what, x, y) in [
+            ("solver uz", &fast.solution.uz, &refr.solution.uz),
+            ("depth", &fast.depth, &refr.depth),
+            ("shear x", &fast.shear_x, &refr.shear_x),
+            ("shear y", &fast.shear_y, &refr.shear_y),
+        ] {
+            let d = max_diff(x, y);
+            assert!(d <= tol_m, "{name}: {what} differs by {d} m");
+        }
+        // The observation, through the thread's buffers, from the same noise stream: shear to
+        // f32 rounding, depth to at most one quantization step, and that only where the
+        // rounding of the two paths falls on opposite sides of a step's midpoint.
+        let mut rng_fast = ChaCha8Rng::seed_from_u64(21);
+        let mut rng_slow = ChaCha8Rng::seed_from_u64(21);
+        let Observation::Daimon(o) = m.observe(&c, &mut rng_fast) else {
+            unreachable!()
+        };
+        let r = slow.image(&refr, &mut rng_slow);
+        let (mut flips, mut worst_depth, mut worst_shear) = (0, 0.0f32, 0.0f32);
+        for (k, (x, y)) in o.image.iter().zip(&r.image).enumerate() {
+            let d = (x - y).abs();
+            if k % 3 == 0 {
+                worst_depth = worst_depth.max(d);
+                flips += usize::from(d > 0.0);
+            } else {
+                worst_shear = worst_shear.max(d);
+            }
+        }
+        println!(
+            "{name}: {} iterations; depth differs on {flips} of {} px (max {worst_depth} mm), \
+             shear by at most {worst_shear} mm",
+            fast.solution.iterations,
+            o.image.len() / 3
+        );
+        assert!(
+            worst_depth <= step * 1.0001,
+            "{name}: depth {worst_depth} mm"
+        );
+        assert!(flips <= 50, "{name}: {flips} px differ");
+        assert!(worst_shear <= 1e-6, "{name}: shear {worst_shear} mm");
+        // Both paths leave the noise stream in the same place.
+        assert_eq!(rng_fast.get_word_pos(), rng_slow.get_word_pos(), "{name}");
+    }
+}
+
+#[test]
+fn observe_is_image_of_field() {
+    // The thread-buffer path of `observe` and the public `image(field(..))` are one frame.
+    let m = Daimon::new(DaimonParams::builtin());
+    for (name, c) in agreement_contacts() {
+        let mut a = ChaCha8Rng::seed_from_u64(5);
+        let mut b = ChaCha8Rng::seed_from_u64(5);
+        let Observation::Daimon(o) = m.observe(&c, &mut a) else {
+            unreachable!()
+        };
+        assert_eq!(o, m.image(&m.field(&c), &mut b), "{name}");
+    }
+}

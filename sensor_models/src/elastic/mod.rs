@@ -20,14 +20,14 @@
 //! `f64::INFINITY` mark cells the indentor does not cover; they never touch.
 
 use std::f64::consts::PI;
-use std::sync::Arc;
-
-use rustfft::num_complex::Complex64;
-use rustfft::{Fft, FftPlanner};
 
 use crate::contact::{Contact, Grid};
 
+mod conv;
 mod layer;
+mod solve;
+
+use conv::{ConvPlans, ConvScratch};
 
 use layer::LayerCorrection;
 pub use layer::LayerFactors;
@@ -136,69 +136,6 @@ pub struct SurfaceDisplacement {
     /// In-plane displacement along y.
     pub uy: Vec<f64>,
 }
-
-/// A 2-D FFT over a `(2 ny) x (2 nx)` zero-padded buffer, for linear convolution on an
-/// `ny x nx` grid.
-struct Fft2 {
-    w: usize,
-    h: usize,
-    row_fwd: Arc<dyn Fft<f64>>,
-    row_inv: Arc<dyn Fft<f64>>,
-    col_fwd: Arc<dyn Fft<f64>>,
-    col_inv: Arc<dyn Fft<f64>>,
-}
-
-impl Fft2 {
-    fn new(w: usize, h: usize) -> Self {
-        let mut p = FftPlanner::new();
-        Self {
-            w,
-            h,
-            row_fwd: p.plan_fft_forward(w),
-            row_inv: p.plan_fft_inverse(w),
-            col_fwd: p.plan_fft_forward(h),
-            col_inv: p.plan_fft_inverse(h),
-        }
-    }
-
-    /// Forward transform of a row-major `h x w` buffer whose rows from `rows` on are zero.
-    /// The spectrum comes back column-major (index `x * h + y`), the layout every spectrum of
-    /// this type shares, so columns are contiguous for both passes.
-    fn forward(&self, mut buf: Vec<Complex64>, rows: usize) -> Vec<Complex64> {
-        let (w, h) = (self.w, self.h);
-        // Rows past `rows` are zero and transform to zero: skip them.
-        self.row_fwd.process(&mut buf[..rows * w]);
-        let mut cols = vec![Complex64::default(); w * h];
-        for y in 0..rows {
-            for x in 0..w {
-                cols[x * h + y] = buf[y * w + x];
-            }
-        }
-        self.col_fwd.process(&mut cols);
-        cols
-    }
-
-    /// Inverse transform of a column-major spectrum, keeping the real part of the first
-    /// `rows` rows and `cols` columns (row-major, `rows x cols`).
-    fn inverse_crop(&self, mut spec: Vec<Complex64>, rows: usize, cols: usize) -> Vec<f64> {
-        let (w, h) = (self.w, self.h);
-        self.col_inv.process(&mut spec);
-        let mut buf = vec![Complex64::default(); rows * w];
-        for x in 0..w {
-            for y in 0..rows {
-                buf[y * w + x] = spec[x * h + y];
-            }
-        }
-        self.row_inv.process(&mut buf);
-        let s = 1.0 / (w * h) as f64;
-        let mut out = Vec::with_capacity(rows * cols);
-        for y in 0..rows {
-            out.extend(buf[y * w..y * w + cols].iter().map(|c| c.re * s));
-        }
-        out
-    }
-}
-
 /// `ln(v + sqrt(u^2 + v^2))`, stable for negative v.
 fn ln_v_plus_r(u: f64, v: f64) -> f64 {
     let r = u.hypot(v);
@@ -257,10 +194,11 @@ pub struct HalfSpace {
     grid: Grid,
     /// Layer thickness (m); infinite for the half-space.
     thickness: f64,
-    fft: Fft2,
-    /// Kernel spectra: [normal->uz, shear_x->ux, shear_y->uy, shear_x->uy (= shear_y->ux),
-    /// normal->ux (= -(shear_x->uz): reciprocity for this odd kernel), normal->uy].
-    spectra: [Vec<Complex64>; 6],
+    /// FFT plans and kernel spectra per window size, over the kernels' real-space
+    /// influence coefficients: [normal->uz, shear_x->ux, shear_y->uy, shear_x->uy
+    /// (= shear_y->ux), normal->ux (= -(shear_x->uz): reciprocity for this odd kernel),
+    /// normal->uy], each on the wrapped `2 nx x 2 ny` grid of cell offsets.
+    plans: ConvPlans,
 }
 
 impl std::fmt::Debug for HalfSpace {
@@ -312,7 +250,6 @@ impl HalfSpace {
 
     fn build(grid: Grid, youngs: f64, poisson: f64, thickness: Option<f64>) -> Self {
         let (w, h) = (2 * grid.nx, 2 * grid.ny);
-        let fft = Fft2::new(w, h);
         let nu = poisson;
         let shear_mod = youngs / (2.0 * (1.0 + nu));
         let (a, b) = (0.5 * grid.dx, 0.5 * grid.dy);
@@ -322,8 +259,7 @@ impl HalfSpace {
         let c_tt_u2 = nu / (2.0 * PI * shear_mod);
         let c_couple = -(1.0 - 2.0 * nu) / (4.0 * PI * shear_mod);
         let layer = thickness.map(|t| LayerCorrection::new(&grid, youngs, nu, t));
-        let mut spatial: [Vec<Complex64>; 6] =
-            std::array::from_fn(|_| vec![Complex64::default(); w * h]);
+        let mut spatial: Vec<Vec<f64>> = vec![vec![0.0; w * h]; 6];
         for iy in 0..h {
             // Offsets -(ny-1)..=(ny-1) wrap around; the offset of +-ny is never read.
             let oy = if iy < grid.ny {
@@ -350,26 +286,27 @@ impl HalfSpace {
                 let i_x = cell_integral(prim::u_r2, x, y, a, b);
                 let i_y = cell_integral(|u, v| prim::u_r2(v, u), x, y, a, b);
                 let k = iy * w + ix;
-                spatial[0][k].re = c_nn * i_r;
-                spatial[1][k].re = c_tt_r * i_r + c_tt_u2 * i_xx;
-                spatial[2][k].re = c_tt_r * i_r + c_tt_u2 * i_yy;
-                spatial[3][k].re = c_tt_u2 * i_xy;
-                spatial[4][k].re = c_couple * i_x;
-                spatial[5][k].re = c_couple * i_y;
+                spatial[0][k] = c_nn * i_r;
+                spatial[1][k] = c_tt_r * i_r + c_tt_u2 * i_xx;
+                spatial[2][k] = c_tt_r * i_r + c_tt_u2 * i_yy;
+                spatial[3][k] = c_tt_u2 * i_xy;
+                spatial[4][k] = c_couple * i_x;
+                spatial[5][k] = c_couple * i_y;
                 if let Some(layer) = &layer {
                     let d = layer.kernels(x, y, grid.cell_area());
                     for (s, d) in spatial.iter_mut().zip(d) {
-                        s[k].re += d;
+                        s[k] += d;
                     }
                 }
             }
         }
-        let spectra = spatial.map(|s| fft.forward(s, h));
+        let plans = ConvPlans::new(spatial, grid.nx, grid.ny);
+        // Every frame with contact needs the whole-grid plan: build it now, not in a frame.
+        plans.full();
         Self {
             grid,
             thickness: thickness.unwrap_or(f64::INFINITY),
-            fft,
-            spectra,
+            plans,
         }
     }
 
@@ -378,42 +315,45 @@ impl HalfSpace {
         &self.grid
     }
 
-    fn spectrum_of(&self, field: &[f64]) -> Vec<Complex64> {
-        let (w, nx) = (self.fft.w, self.grid.nx);
-        let mut buf = vec![Complex64::default(); w * self.fft.h];
-        for j in 0..self.grid.ny {
-            for i in 0..nx {
-                buf[j * w + i].re = field[j * nx + i];
-            }
-        }
-        self.fft.forward(buf, self.grid.ny)
-    }
-
-    /// Inverse transform of `sum_k kernel_k * field_k` (spectra), cropped to the grid.
-    fn combine(&self, terms: &[(usize, f64, &[Complex64])]) -> Vec<f64> {
-        let mut acc = vec![Complex64::default(); terms[0].2.len()];
-        for &(kernel, sign, spec) in terms {
-            for ((a, k), s) in acc.iter_mut().zip(&self.spectra[kernel]).zip(spec) {
-                *a += k * s * sign;
-            }
-        }
-        self.fft.inverse_crop(acc, self.grid.ny, self.grid.nx)
+    /// Inverse transform of `sum_k kernel_k * factor_k * load_k` on the whole grid, for the
+    /// loads `fields` (each zero outside its `rows`).
+    fn combine(
+        &self,
+        terms: &[(usize, f64, usize)],
+        fields: &[(&[f64], (usize, usize))],
+    ) -> Vec<f64> {
+        let plan = self.plans.full();
+        let (nx, ny) = (self.grid.nx, self.grid.ny);
+        with_scratch(|s| {
+            let spectra: Vec<_> = fields
+                .iter()
+                .map(|(f, rows)| {
+                    plan.forward(f, nx, *rows, s);
+                    s.spec.clone()
+                })
+                .collect();
+            let terms: Vec<_> = terms
+                .iter()
+                .map(|&(k, factor, field)| (k, factor, spectra[field].as_slice()))
+                .collect();
+            plan.multiply(&terms, &mut s.acc);
+            let mut out = vec![0.0; nx * ny];
+            plan.inverse(ny, nx, &mut out, s);
+            out
+        })
     }
 
     /// Normal displacement (m, into the solid) under the pressure field `p` (Pa).
     pub fn normal_displacement(&self, p: &[f64]) -> Vec<f64> {
-        let s = self.spectrum_of(p);
-        self.combine(&[(0, 1.0, &s)])
+        let all = (0, self.grid.ny);
+        self.combine(&[(0, 1.0, 0)], &[(p, all)])
     }
 
     /// All three surface displacements under pressure `p` and tangential tractions `qx`, `qy`
     /// (Pa; the traction the indentor applies to the surface).
     pub fn displacement(&self, p: &[f64], qx: &[f64], qy: &[f64]) -> SurfaceDisplacement {
-        let (sp, sx, sy) = (
-            self.spectrum_of(p),
-            self.spectrum_of(qx),
-            self.spectrum_of(qy),
-        );
+        let all = (0, self.grid.ny);
+        let f = [(p, all), (qx, all), (qy, all)];
         // Boussinesq: a normal load pulls the surface toward it, u_x = -(1 - 2 nu) P x /
         // (4 pi G r^2) (kernel 4). Cerruti: a tangential load along x sinks the surface ahead
         // of it and lifts it behind, u_z = +(1 - 2 nu) Q x / (4 pi G r^2) (z into the solid;
@@ -421,136 +361,76 @@ impl HalfSpace {
         // odd kernel is the same kernel with the opposite sign. The bonded layer's coupling
         // obeys the same reciprocity.
         SurfaceDisplacement {
-            uz: self.combine(&[(0, 1.0, &sp), (4, -1.0, &sx), (5, -1.0, &sy)]),
-            ux: self.combine(&[(1, 1.0, &sx), (3, 1.0, &sy), (4, 1.0, &sp)]),
-            uy: self.combine(&[(2, 1.0, &sy), (3, 1.0, &sx), (5, 1.0, &sp)]),
+            uz: self.combine(&[(0, 1.0, 0), (4, -1.0, 1), (5, -1.0, 2)], &f),
+            ux: self.combine(&[(1, 1.0, 1), (3, 1.0, 2), (4, 1.0, 0)], &f),
+            uy: self.combine(&[(2, 1.0, 2), (3, 1.0, 1), (5, 1.0, 0)], &f),
         }
     }
 
-    /// Solves the frictionless normal contact of the rigid indentor of `relief` (m) pressed
-    /// with `force` (N): pressure >= 0, surface conforming to the indentor where it touches,
-    /// free elsewhere. Polonsky-Keer conjugate gradients, load-controlled, to a relative
-    /// complementarity error `tol`.
-    pub fn solve(
+    /// The surface displacements of [`HalfSpace::displacement`] when the tangential traction
+    /// is proportional to the pressure, `q = c p` with `c = traction_per_pressure` (the
+    /// uniform-stick and gross-slip tractions of [`crate::traction`] both are).
+    ///
+    /// The same fields for a fraction of the work: every load is a multiple of one field, so
+    /// one forward transform serves all three (only the rows where `p` is non-zero are
+    /// transformed), and the kernels are combined in the Fourier domain (for instance
+    /// `u_z = (K_zz - c_x K_4 - c_y K_5) * p`, with the coupling kernels of `displacement`).
+    pub fn displacement_of_pressure(
         &self,
-        relief: &[f64],
-        force: f64,
-        tol: f64,
-        max_iter: usize,
-    ) -> HalfSpaceSolution {
-        let n = self.grid.len();
-        let area = self.grid.cell_area();
-        let covered: Vec<bool> = relief.iter().map(|h| h.is_finite()).collect();
-        let n_cov = covered.iter().filter(|&&c| c).count();
-        if force <= 0.0 || n_cov == 0 {
-            return HalfSpaceSolution {
-                contact: ContactSolution {
-                    approach: 0.0,
-                    pressure: vec![0.0; n],
-                },
-                uz: vec![0.0; n],
-                iterations: 0,
+        p: &[f64],
+        traction_per_pressure: [f64; 2],
+    ) -> SurfaceDisplacement {
+        let plan = self.plans.full();
+        let (nx, ny) = (self.grid.nx, self.grid.ny);
+        let [cx, cy] = traction_per_pressure;
+        with_scratch(|s| {
+            plan.forward(p, nx, nonzero_rows(p, nx), s);
+            let spec = std::mem::take(&mut s.spec);
+            let mut field = |terms: &[(usize, f64)]| {
+                plan.multiply_one(terms, &spec, &mut s.acc);
+                let mut out = vec![0.0; nx * ny];
+                plan.inverse(ny, nx, &mut out, s);
+                out
             };
-        }
-        // Start from the Winkler solution: already the right shape of contact region.
-        let h_fin: Vec<f64> = relief
-            .iter()
-            .map(|&h| if h.is_finite() { h } else { 1.0 })
-            .collect();
-        let mut p = WinklerLayer { modulus: 1.0 }
-            .solve(relief, area, force)
-            .pressure;
-        let mut t = vec![0.0; n];
-        let mut g = vec![0.0; n];
-        let mut g_old_norm = 1.0;
-        let mut conj = false;
-        let mut approach = 0.0;
-        let mut iterations = 0;
-        let mut uz = vec![0.0; n];
-        for it in 0..max_iter {
-            iterations = it + 1;
-            uz = self.normal_displacement(&p);
-            // Gap without the approach; its mean over the contact is the approach itself.
-            let (mut sum, mut cnt) = (0.0, 0usize);
-            for i in 0..n {
-                g[i] = uz[i] + h_fin[i];
-                if p[i] > 0.0 {
-                    sum += g[i];
-                    cnt += 1;
-                }
-            }
-            approach = sum / cnt.max(1) as f64;
-            let mut g_norm = 0.0;
-            for i in 0..n {
-                g[i] -= approach;
-                if p[i] > 0.0 {
-                    g_norm += g[i] * g[i];
-                }
-            }
-            for i in 0..n {
-                t[i] = if p[i] > 0.0 {
-                    g[i] + if conj { g_norm / g_old_norm } else { 0.0 } * t[i]
-                } else {
-                    0.0
-                };
-            }
-            g_old_norm = g_norm.max(1e-300);
-            let mut r = self.normal_displacement(&t);
-            let (mut rs, mut rc) = (0.0, 0usize);
-            for i in 0..n {
-                if p[i] > 0.0 {
-                    rs += r[i];
-                    rc += 1;
-                }
-            }
-            let rmean = rs / rc.max(1) as f64;
-            let (mut num, mut den) = (0.0, 0.0);
-            for i in 0..n {
-                r[i] -= rmean;
-                if p[i] > 0.0 {
-                    num += g[i] * t[i];
-                    den += r[i] * t[i];
-                }
-            }
-            let tau = if den.abs() > 0.0 { num / den } else { 0.0 };
-            let mut overlap = false;
-            for i in 0..n {
-                if p[i] > 0.0 {
-                    p[i] = (p[i] - tau * t[i]).max(0.0);
-                } else if covered[i] && g[i] < 0.0 {
-                    // Penetrating a free cell: bring it into the contact.
-                    p[i] = -tau * g[i];
-                    overlap = true;
-                }
-            }
-            conj = !overlap;
-            let total: f64 = p.iter().sum::<f64>() * area;
-            if total <= 0.0 {
-                break;
-            }
-            let scale = force / total;
-            p.iter_mut().for_each(|v| *v *= scale);
-            // Complementarity error: pressure times gap, relative to the load times approach.
-            let err: f64 = (0..n)
-                .filter(|&i| p[i] > 0.0)
-                .map(|i| p[i] * g[i].abs())
-                .sum::<f64>()
-                * area;
-            if err <= tol * force * approach.abs().max(1e-9) && it > 0 {
-                uz = self.normal_displacement(&p);
-                break;
-            }
-        }
-        HalfSpaceSolution {
-            contact: ContactSolution {
-                approach,
-                pressure: p,
-            },
-            uz,
-            iterations,
-        }
+            // The kernel combinations of `displacement`, with qx = cx p and qy = cy p.
+            let disp = SurfaceDisplacement {
+                uz: field(&[(0, 1.0), (4, -cx), (5, -cy)]),
+                ux: field(&[(1, cx), (3, cy), (4, 1.0)]),
+                uy: field(&[(2, cy), (3, cx), (5, 1.0)]),
+            };
+            s.spec = spec;
+            disp
+        })
     }
 }
 
+thread_local! {
+    /// The transforms' buffers, kept per thread between calls: a whole-grid spectrum is over
+    /// 100 kB, and a fresh allocation of that size costs more in page faults than the
+    /// transform.
+    static SCRATCH: std::cell::RefCell<ConvScratch> = std::cell::RefCell::default();
+}
+
+/// Runs `f` with this thread's transform buffers (fresh ones if they are in use already).
+fn with_scratch<T>(f: impl FnOnce(&mut ConvScratch) -> T) -> T {
+    SCRATCH.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut s) => f(&mut s),
+        Err(_) => f(&mut ConvScratch::default()),
+    })
+}
+
+/// The range of rows of an `nx`-wide row-major field that holds its non-zero values (an
+/// empty range at 0 when there are none).
+fn nonzero_rows(v: &[f64], nx: usize) -> (usize, usize) {
+    let row_nonzero = |j: &usize| v[j * nx..(j + 1) * nx].iter().any(|&x| x != 0.0);
+    let ny = v.len() / nx;
+    match (0..ny).find(row_nonzero) {
+        Some(first) => (first, (0..ny).rfind(row_nonzero).unwrap_or(first) + 1),
+        None => (0, 0),
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod reference;
 #[cfg(test)]
 mod tests;

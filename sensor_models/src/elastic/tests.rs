@@ -328,3 +328,87 @@ fn winkler_solve_inverts_force_at() {
         assert_eq!(s.pressure[4], 0.0);
     }
 }
+
+#[test]
+fn the_window_and_real_transforms_agree_with_the_whole_grid_reference() {
+    // The fast paths (the solve on the footprint's box, real-to-complex transforms, one
+    // transform for proportional tractions) against the unoptimized whole-grid complex FFTs
+    // of `reference.rs`, on the same kernels: the same iterates up to rounding.
+    let (e, nu) = (1.2e6, 0.48);
+    let g = Grid::covering(0.024, 0.024, 64, 64);
+    for m in [
+        HalfSpace::new(g, e, nu),
+        HalfSpace::bonded_layer(g, e, nu, 0.004),
+    ] {
+        let slow = reference::Reference::new(&m);
+        // An off-centre paraboloid cut off at a radius (a footprint far from the grid's
+        // centre) and a rectangle punch touching the grid's edge.
+        let bowl: Vec<f64> = (0..g.len())
+            .map(|k| {
+                let (x, y) = (g.x(k % 64) - 0.004, g.y(k / 64) + 0.003);
+                let r2 = x * x + y * y;
+                if r2 < 0.005f64.powi(2) {
+                    r2 / 0.01
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .collect();
+        let punch: Vec<f64> = (0..g.len())
+            .map(|k| {
+                let (x, y) = (g.x(k % 64), g.y(k / 64));
+                if x > 0.006 && y.abs() < 0.003 {
+                    0.0
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .collect();
+        for relief in [bowl, punch] {
+            let (a, b) = (
+                m.solve(&relief, 2.0, 1e-6, 300),
+                slow.solve(&relief, 2.0, 1e-6, 300),
+            );
+            assert_eq!(a.iterations, b.iterations);
+            let d = (a.contact.approach - b.contact.approach).abs();
+            assert!(d < 1e-12 * b.contact.approach, "approach differs by {d}");
+            let peak = b.contact.pressure.iter().cloned().fold(0.0, f64::max);
+            for (x, y) in a.contact.pressure.iter().zip(&b.contact.pressure) {
+                assert!((x - y).abs() < 1e-9 * peak, "{x} vs {y}");
+            }
+            // Displacements: the general three-load form and the proportional one.
+            let p = &b.contact.pressure;
+            let c = [0.3, -0.5];
+            let (qx, qy): (Vec<f64>, Vec<f64>) = p.iter().map(|v| (v * c[0], v * c[1])).unzip();
+            let want = slow.displacement(p, &qx, &qy);
+            let u_peak = want.uz.iter().map(|v| v.abs()).fold(0.0, f64::max);
+            let (general, proportional) = (
+                m.displacement(p, &qx, &qy),
+                m.displacement_of_pressure(p, c),
+            );
+            for got in [&general, &proportional] {
+                for (x, y) in [
+                    (&got.uz, &want.uz),
+                    (&got.ux, &want.ux),
+                    (&got.uy, &want.uy),
+                ] {
+                    let d = x
+                        .iter()
+                        .zip(y)
+                        .map(|(x, y)| (x - y).abs())
+                        .fold(0.0, f64::max);
+                    assert!(
+                        d < 1e-12 * u_peak,
+                        "displacement differs by {d} of {u_peak}"
+                    );
+                }
+            }
+            let d =
+                a.uz.iter()
+                    .zip(&slow.normal_displacement(&a.contact.pressure))
+                    .map(|(x, y)| (x - y).abs())
+                    .fold(0.0, f64::max);
+            assert!(d < 1e-12 * u_peak, "solver uz differs by {d}");
+        }
+    }
+}

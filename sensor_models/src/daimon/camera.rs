@@ -1,0 +1,245 @@
+//! The camera and the vendor's reconstruction: optical blur, spatially correlated depth and
+//! shear errors, depth quantization.
+//!
+//! Written for speed, with the arithmetic of the straightforward forms kept operation for
+//! operation (the same products summed in the same order), so the results are the same to
+//! the bit: each convolution loops over its taps outside and over pixels inside, which the
+//! compiler vectorizes, instead of summing each pixel's taps in turn; bilinear interpolation
+//! interpolates each coarse row once along x and then blends rows; rounding is done without
+//! a library call. Everything here is inlined into `Daimon::camera`, which is compiled for
+//! both SSE2 and AVX2.
+
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+
+/// Normalized Gaussian taps for standard deviation `sigma` (px); a single tap when 0.
+pub(super) fn gaussian_taps(sigma: f64) -> Vec<f32> {
+    if sigma <= 0.0 {
+        return vec![1.0];
+    }
+    let r = (3.0 * sigma).ceil() as i64;
+    let taps: Vec<f64> = (-r..=r)
+        .map(|k| (-(k * k) as f64 / (2.0 * sigma * sigma)).exp())
+        .collect();
+    let s: f64 = taps.iter().sum();
+    taps.iter().map(|t| (t / s) as f32).collect()
+}
+
+/// `out[i] = sum_k taps[k] * line[i + k]` for every `i` of `out` ("valid" correlation),
+/// summed in tap order from the first product (as `Iterator::sum` of the products would).
+#[inline(always)]
+fn correlate(line: &[f32], taps: &[f32], out: &mut [f32]) {
+    let n = out.len();
+    for (o, v) in out.iter_mut().zip(&line[..n]) {
+        *o = taps[0] * v;
+    }
+    for (k, &t) in taps.iter().enumerate().skip(1) {
+        for (o, v) in out.iter_mut().zip(&line[k..k + n]) {
+            *o += t * v;
+        }
+    }
+}
+
+/// Buffers of the camera stage, kept between frames (see [`super::Frame`]).
+#[derive(Debug, Default)]
+pub(super) struct CameraScratch {
+    tmp: Vec<f32>,
+    line: Vec<f32>,
+    white: Vec<f32>,
+    coarse: Vec<f32>,
+    along_x: Vec<f32>,
+    /// One channel's noise field.
+    pub(super) noise: Vec<f32>,
+}
+
+/// `v` resized to `len` (its old contents are left as they were: every user overwrites or
+/// fills it).
+#[inline(always)]
+fn sized(v: &mut Vec<f32>, len: usize) -> &mut [f32] {
+    v.resize(len, 0.0);
+    &mut v[..len]
+}
+
+/// The `n x n` field `src` (m) in millimetres (f32), blurred by the separable `taps` with
+/// edge clamping, into `out`.
+#[inline(always)]
+pub(super) fn blur_mm(src: &[f64], n: usize, taps: &[f32], out: &mut [f32], s: &mut CameraScratch) {
+    let to_mm = |x: f64| (x * 1e3) as f32;
+    if taps.len() == 1 || src.iter().all(|&v| v == 0.0) {
+        for (o, &v) in out.iter_mut().zip(src) {
+            *o = to_mm(v);
+        }
+        return;
+    }
+    let r = taps.len() / 2;
+    // Horizontal pass on a row padded by clamping, then the vertical pass on padded rows.
+    let tmp = sized(&mut s.tmp, n * n);
+    let line = sized(&mut s.line, n + 2 * r);
+    for (row, t) in src.chunks_exact(n).zip(tmp.chunks_exact_mut(n)) {
+        line[..r].fill(to_mm(row[0]));
+        for (l, &v) in line[r..r + n].iter_mut().zip(row) {
+            *l = to_mm(v);
+        }
+        line[r + n..].fill(to_mm(row[n - 1]));
+        correlate(line, taps, t);
+    }
+    for (j, o) in out.chunks_exact_mut(n).enumerate() {
+        for (k, &t) in taps.iter().enumerate() {
+            let src = &tmp[(j + k).saturating_sub(r).min(n - 1) * n..][..n];
+            if k == 0 {
+                // The sums start from 0.0 (not from the first product: the sign of a zero).
+                for (o, v) in o.iter_mut().zip(src) {
+                    *o = 0.0 + t * v;
+                }
+            } else {
+                for (o, v) in o.iter_mut().zip(src) {
+                    *o += t * v;
+                }
+            }
+        }
+    }
+}
+
+/// A stationary Gaussian random field on an `n x n` image, unit variance, with Gaussian
+/// autocorrelation `exp(-r^2 / (4 sigma_px^2))` (white noise blurred by a Gaussian of standard
+/// deviation `sigma_px` px, so the 1/e correlation length is `2 sigma_px`); white noise when
+/// `sigma_px` is below half a pixel. Written into `out` (`n * n`).
+///
+/// Cheap: the white noise is drawn and blurred on a grid `c = floor(sigma_px / 2)` times
+/// coarser (a separable blur, "valid" convolution over a margin, so the field is stationary up
+/// to the edges) and interpolated bilinearly, with the interpolation's slight variance loss
+/// between nodes compensated exactly. Draws `(m + 2 r)^2` standard normals from `rng`, row by
+/// row, `m ~ n / c` nodes and `r` the blur radius.
+#[inline(always)]
+pub(super) fn correlated_noise(
+    n: usize,
+    sigma_px: f64,
+    rng: &mut ChaCha8Rng,
+    out: &mut [f32],
+    s: &mut CameraScratch,
+) {
+    if sigma_px < 0.5 {
+        for o in out.iter_mut() {
+            *o = rng.sample::<f32, _>(StandardNormal);
+        }
+        return;
+    }
+    let c = ((sigma_px / 2.0).floor() as usize).max(1);
+    let taps = gaussian_taps(sigma_px / c as f64);
+    let r = taps.len() / 2;
+    // Coarse nodes at fine pixels 0, c, 2c, ...; one more for the last interpolation cell.
+    let m = (n - 1) / c + 2;
+    let w = m + 2 * r;
+    let white = sized(&mut s.white, w * w);
+    for v in white.iter_mut() {
+        *v = rng.sample::<f32, _>(StandardNormal);
+    }
+    // Horizontal then vertical valid convolution: w x w -> w x m -> m x m.
+    let tmp = sized(&mut s.tmp, w * m);
+    for (row, t) in white.chunks_exact(w).zip(tmp.chunks_exact_mut(m)) {
+        correlate(row, &taps, t);
+    }
+    let coarse = sized(&mut s.coarse, m * m);
+    for (k, t) in taps.iter().enumerate() {
+        for j in 0..m {
+            let src = &tmp[(j + k) * m..(j + k + 1) * m];
+            let dst = &mut coarse[j * m..(j + 1) * m];
+            if k == 0 {
+                // From 0.0, as a zeroed accumulator would.
+                for (o, v) in dst.iter_mut().zip(src) {
+                    *o = 0.0 + t * v;
+                }
+            } else {
+                for (o, v) in dst.iter_mut().zip(src) {
+                    *o += t * v;
+                }
+            }
+        }
+    }
+    // Unit variance: the blurred field's variance is (sum of squared taps)^2; its
+    // correlation between neighbouring nodes is rho1.
+    let s2: f32 = taps.iter().map(|t| t * t).sum();
+    let rho1 = taps.windows(2).map(|p| p[0] * p[1]).sum::<f32>() / s2;
+    // Bilinear weights along one axis for each fine index, with the 1-D variance of the
+    // interpolated value (1-u)^2 + u^2 + 2 u (1-u) rho1 folded into the normalisation (the
+    // correlation is separable, so the 2-D variance is the product).
+    let axis: Vec<(usize, f32, f32)> = (0..n)
+        .map(|i| {
+            let (i0, u) = (i / c, (i % c) as f32 / c as f32);
+            let var = (1.0 - u).powi(2) + u * u + 2.0 * u * (1.0 - u) * rho1;
+            let norm = 1.0 / var.sqrt();
+            (i0, (1.0 - u) * norm, u * norm)
+        })
+        .collect();
+    // Each coarse row interpolated along x once, then the rows blended.
+    let along_x = sized(&mut s.along_x, m * n);
+    for (row, ax) in coarse.chunks_exact(m).zip(along_x.chunks_exact_mut(n)) {
+        for (a, &(i0, b0, b1)) in ax.iter_mut().zip(&axis) {
+            *a = b0 * row[i0] + b1 * row[i0 + 1];
+        }
+    }
+    for (o, &(j0, a0, a1)) in out.chunks_exact_mut(n).zip(&axis) {
+        let (r0, r1) = (
+            &along_x[j0 * n..(j0 + 1) * n],
+            &along_x[(j0 + 1) * n..(j0 + 2) * n],
+        );
+        for ((o, x0), x1) in o.iter_mut().zip(r0).zip(r1) {
+            *o = (a0 * x0 + a1 * x1) / s2;
+        }
+    }
+}
+
+/// `x.round()` (half away from zero) to the bit, without the library call the baseline
+/// x86-64 target makes for it: `as i32` truncates exactly below 2^23, beyond which every
+/// `f32` is an integer already (and NaN and the infinities pass through).
+#[inline(always)]
+pub(super) fn round(x: f32) -> f32 {
+    if !(x.abs() < 8_388_608.0) {
+        return x;
+    }
+    let t = x as i32 as f32;
+    let f = x - t;
+    let r = if f >= 0.5 {
+        t + 1.0
+    } else if f <= -0.5 {
+        t - 1.0
+    } else {
+        t
+    };
+    // The sign of a zero result too: round(-0.3) is -0.
+    r.copysign(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::round;
+
+    #[test]
+    fn round_is_the_library_round_to_the_bit() {
+        let mut x = -3000.0f32;
+        let special = [
+            0.5,
+            -0.5,
+            1.5,
+            -2.5,
+            0.49999997,
+            -0.49999997,
+            8_388_607.5,
+            8_388_608.0,
+            1e10,
+            -0.0,
+            0.0,
+            1e-30,
+            -1e-30,
+        ];
+        for &s in &special {
+            assert_eq!(round(s).to_bits(), s.round().to_bits(), "{s}");
+        }
+        assert!(round(f32::NAN).is_nan());
+        while x < 3000.0 {
+            assert_eq!(round(x).to_bits(), x.round().to_bits(), "{x}");
+            x += 0.0371;
+        }
+    }
+}

@@ -1,0 +1,296 @@
+//! Linear convolution of surface loads with the shift-invariant surface kernels of a
+//! [`super::HalfSpace`], by real-to-complex FFTs sized to the window of the grid that a
+//! computation needs.
+//!
+//! A window of `bx x by` cells (loads and displacements both on it, sharing its origin) needs
+//! the kernel at offsets `|m| <= b - 1` along each axis. Stored wrapped around a periodic
+//! `px x py` buffer with `px >= 2 bx` (offsets `0..px/2` at the start, the negative ones at the
+//! end, offset `+-px/2` zero), the circular convolution equals the linear one on the window
+//! exactly: no two offsets a window needs share a slot. The spectra depend only on
+//! `(px, py)`, so they are computed once per size ([`ConvPlans`]) and shared by every window
+//! that size serves: the whole grid (`2 nx x 2 ny`, the displacement field of a frame) and the
+//! much smaller boxes over the indentor's footprint that the contact solve iterates on.
+//!
+//! Rows are transformed real-to-complex (`realfft`), so only `px/2 + 1` columns of each
+//! spectrum exist; rows of the load known to be zero are not transformed at all.
+
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+
+use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
+use rustfft::num_complex::Complex64;
+use rustfft::{Fft, FftPlanner};
+
+/// The smallest FFT length of the form `2^a` or `3 * 2^a` (both fast in rustfft), at least 16,
+/// that is `>= 2 b`, capped at `cap` (itself even: twice the grid, always valid).
+pub(super) fn fast_len(b: usize, cap: usize) -> usize {
+    let need = 2 * b;
+    let mut best = cap;
+    let mut p2 = 16;
+    while p2 <= cap {
+        for p in [p2, 3 * p2 / 2] {
+            if p >= need && p < best && p % 2 == 0 {
+                best = p;
+            }
+        }
+        p2 *= 2;
+    }
+    best
+}
+
+/// FFT plans and kernel spectra for one `px x py` size.
+pub(super) struct ConvPlan {
+    px: usize,
+    py: usize,
+    r2c: Arc<dyn RealToComplex<f64>>,
+    c2r: Arc<dyn ComplexToReal<f64>>,
+    col_fwd: Arc<dyn Fft<f64>>,
+    col_inv: Arc<dyn Fft<f64>>,
+    /// Per kernel (the indices of the full kernel set, `None` where this size does not carry
+    /// that kernel): the half spectrum, column-major (`kx * py + ky`, `kx < px/2 + 1`).
+    spectra: Vec<Option<Vec<Complex64>>>,
+}
+
+/// Reusable buffers of one window convolution (sized on first use).
+#[derive(Default)]
+pub(super) struct ConvScratch {
+    /// The load's half spectrum, column-major.
+    pub(super) spec: Vec<Complex64>,
+    /// The product spectrum, column-major.
+    pub(super) acc: Vec<Complex64>,
+    real: Vec<f64>,
+    half: Vec<Complex64>,
+    fft: Vec<Complex64>,
+}
+
+impl ConvPlan {
+    /// Plans for `px x py` with the spectra of the kernels `wanted` (indices into `spatial`),
+    /// each kernel given on the wrapped `2 nx x 2 ny` grid of offsets.
+    fn new(
+        px: usize,
+        py: usize,
+        spatial: &[Vec<f64>],
+        (nx, ny): (usize, usize),
+        wanted: &[usize],
+    ) -> Self {
+        let mut real = RealFftPlanner::<f64>::new();
+        let mut cplx = FftPlanner::<f64>::new();
+        let mut plan = Self {
+            px,
+            py,
+            r2c: real.plan_fft_forward(px),
+            c2r: real.plan_fft_inverse(px),
+            col_fwd: cplx.plan_fft_forward(py),
+            col_inv: cplx.plan_fft_inverse(py),
+            spectra: vec![None; spatial.len()],
+        };
+        let (w, h) = (2 * nx, 2 * ny);
+        // Offset of slot `i` of a length-`p` wrapped axis; `None` for the unused `+-p/2`.
+        let offset = |i: usize, p: usize| -> Option<i64> {
+            match i.cmp(&(p / 2)) {
+                std::cmp::Ordering::Less => Some(i as i64),
+                std::cmp::Ordering::Greater => Some(i as i64 - p as i64),
+                std::cmp::Ordering::Equal => None,
+            }
+        };
+        let mut s = ConvScratch::default();
+        for &k in wanted {
+            let mut field = vec![0.0; px * py];
+            for iy in 0..py {
+                let Some(oy) = offset(iy, py) else { continue };
+                let sy = oy.rem_euclid(h as i64) as usize;
+                for ix in 0..px {
+                    let Some(ox) = offset(ix, px) else { continue };
+                    let sx = ox.rem_euclid(w as i64) as usize;
+                    field[iy * px + ix] = spatial[k][sy * w + sx];
+                }
+            }
+            plan.forward(&field, px, (0, py), &mut s);
+            plan.spectra[k] = Some(s.spec.clone());
+        }
+        plan
+    }
+
+    fn half_len(&self) -> usize {
+        self.px / 2 + 1
+    }
+
+    /// The half spectrum (into `s.spec`) of the load on a window `stride` cells wide whose
+    /// rows `rows.0..rows.1` may be non-zero (the others are zero and not read).
+    pub(super) fn forward(
+        &self,
+        field: &[f64],
+        stride: usize,
+        rows: (usize, usize),
+        s: &mut ConvScratch,
+    ) {
+        let (px, py, hx) = (self.px, self.py, self.half_len());
+        s.spec.clear();
+        s.spec.resize(hx * py, Complex64::default());
+        s.real.resize(px, 0.0);
+        s.half.resize(hx, Complex64::default());
+        for j in rows.0..rows.1 {
+            s.real[..stride].copy_from_slice(&field[j * stride..(j + 1) * stride]);
+            s.real[stride..].fill(0.0);
+            self.r2c
+                .process(&mut s.real, &mut s.half)
+                .expect("buffer lengths match the plan");
+            for (kx, v) in s.half.iter().enumerate() {
+                s.spec[kx * py + j] = *v;
+            }
+        }
+        s.fft
+            .resize(self.col_fwd.get_inplace_scratch_len(), Complex64::default());
+        self.col_fwd.process_with_scratch(&mut s.spec, &mut s.fft);
+    }
+
+    /// Sets `acc` to the sum of `spectrum(kernel) * load * factor` over the
+    /// `(kernel, factor, load spectrum)` of `terms`.
+    pub(super) fn multiply(&self, terms: &[(usize, f64, &[Complex64])], acc: &mut Vec<Complex64>) {
+        acc.clear();
+        acc.resize(terms[0].2.len(), Complex64::default());
+        for &(kernel, factor, spec) in terms {
+            let k = self.kernel(kernel);
+            for ((a, k), v) in acc.iter_mut().zip(k).zip(spec) {
+                *a += k * v * factor;
+            }
+        }
+    }
+
+    /// Sets `acc` to `load * sum(factor * spectrum(kernel))` over the `(kernel, factor)` of
+    /// `terms`, all on the one `load` spectrum: the kernels combined first, then one complex
+    /// product per frequency (compiled for AVX2 too, as the camera is).
+    pub(super) fn multiply_one(
+        &self,
+        terms: &[(usize, f64)],
+        load: &[Complex64],
+        acc: &mut Vec<Complex64>,
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { self.multiply_one_avx2(terms, load, acc) };
+        }
+        self.multiply_one_generic(terms, load, acc)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn multiply_one_avx2(
+        &self,
+        terms: &[(usize, f64)],
+        load: &[Complex64],
+        acc: &mut Vec<Complex64>,
+    ) {
+        self.multiply_one_generic(terms, load, acc)
+    }
+
+    #[inline(always)]
+    fn multiply_one_generic(
+        &self,
+        terms: &[(usize, f64)],
+        load: &[Complex64],
+        acc: &mut Vec<Complex64>,
+    ) {
+        acc.resize(load.len(), Complex64::default());
+        let (k0, f0) = (self.kernel(terms[0].0), terms[0].1);
+        for (a, k) in acc.iter_mut().zip(k0) {
+            *a = k * f0;
+        }
+        for &(kernel, factor) in &terms[1..] {
+            for (a, k) in acc.iter_mut().zip(self.kernel(kernel)) {
+                *a += k * factor;
+            }
+        }
+        for (a, v) in acc.iter_mut().zip(load) {
+            *a *= v;
+        }
+    }
+
+    fn kernel(&self, kernel: usize) -> &[Complex64] {
+        self.spectra[kernel]
+            .as_ref()
+            .expect("the plan carries the kernel")
+    }
+
+    /// The real field of the spectrum `s.acc` (consumed) on the first `rows x cols` cells of
+    /// the window, row-major, into `out`.
+    pub(super) fn inverse(&self, rows: usize, cols: usize, out: &mut [f64], s: &mut ConvScratch) {
+        let (px, py, hx) = (self.px, self.py, self.half_len());
+        s.fft
+            .resize(self.col_inv.get_inplace_scratch_len(), Complex64::default());
+        self.col_inv.process_with_scratch(&mut s.acc, &mut s.fft);
+        s.real.resize(px, 0.0);
+        s.half.resize(hx, Complex64::default());
+        let scale = 1.0 / (px * py) as f64;
+        for j in 0..rows {
+            for (kx, v) in s.half.iter_mut().enumerate() {
+                *v = s.acc[kx * py + j];
+            }
+            // The field is real: the DC and Nyquist terms of each row are real up to
+            // rounding, and the real inverse needs them exactly so.
+            s.half[0].im = 0.0;
+            s.half[hx - 1].im = 0.0;
+            self.c2r
+                .process(&mut s.half, &mut s.real)
+                .expect("buffer lengths match the plan");
+            for (o, v) in out[j * cols..(j + 1) * cols].iter_mut().zip(&s.real) {
+                *o = v * scale;
+            }
+        }
+    }
+}
+
+/// The plans of every size used so far, built on demand and shared between threads.
+pub(super) struct ConvPlans {
+    /// The six kernels on the wrapped `2 nx x 2 ny` offset grid (see [`super::HalfSpace`]).
+    spatial: Vec<Vec<f64>>,
+    grid: (usize, usize),
+    cache: Mutex<HashMap<(usize, usize), Arc<ConvPlan>>>,
+}
+
+impl ConvPlans {
+    pub(super) fn new(spatial: Vec<Vec<f64>>, nx: usize, ny: usize) -> Self {
+        Self {
+            spatial,
+            grid: (nx, ny),
+            cache: Mutex::new(HashMap::new()),
+        }
+    }
+
+    /// The kernels on the wrapped offset grid (row-major `2 ny x 2 nx`).
+    #[cfg(test)]
+    pub(super) fn spatial(&self) -> &[Vec<f64>] {
+        &self.spatial
+    }
+
+    /// The plan for the whole grid (`2 nx x 2 ny`), with every kernel.
+    pub(super) fn full(&self) -> Arc<ConvPlan> {
+        let (nx, ny) = self.grid;
+        self.get(2 * nx, 2 * ny)
+    }
+
+    /// The plan for a window of `bx x by` cells: the normal kernel always, every kernel when
+    /// the window needs the full size.
+    pub(super) fn window(&self, bx: usize, by: usize) -> Arc<ConvPlan> {
+        let (nx, ny) = self.grid;
+        self.get(fast_len(bx, 2 * nx), fast_len(by, 2 * ny))
+    }
+
+    fn get(&self, px: usize, py: usize) -> Arc<ConvPlan> {
+        let mut cache = self.cache.lock().unwrap_or_else(|e| e.into_inner());
+        let (nx, ny) = self.grid;
+        cache
+            .entry((px, py))
+            .or_insert_with(|| {
+                let all: Vec<usize> = (0..self.spatial.len()).collect();
+                let wanted: &[usize] = if (px, py) == (2 * nx, 2 * ny) {
+                    &all
+                } else {
+                    &[0]
+                };
+                Arc::new(ConvPlan::new(px, py, &self.spatial, self.grid, wanted))
+            })
+            .clone()
+    }
+}

@@ -1,0 +1,196 @@
+//! The frictionless normal contact solve of a [`HalfSpace`] (Polonsky and Keer, Wear 231,
+//! 1999), iterated on the window of the grid that the indentor covers.
+
+use super::{
+    ContactSolution, HalfSpace, HalfSpaceSolution, WinklerLayer, nonzero_rows, with_scratch,
+};
+
+impl HalfSpace {
+    /// Solves the frictionless normal contact of the rigid indentor of `relief` (m) pressed
+    /// with `force` (N): pressure >= 0, surface conforming to the indentor where it touches,
+    /// free elsewhere. Polonsky-Keer conjugate gradients, load-controlled, to a relative
+    /// complementarity error `tol`. The returned `uz` is the normal displacement of the
+    /// returned pressure.
+    pub fn solve(
+        &self,
+        relief: &[f64],
+        force: f64,
+        tol: f64,
+        max_iter: usize,
+    ) -> HalfSpaceSolution {
+        let (contact, iterations) = self.solve_pressure(relief, force, tol, max_iter);
+        let uz = if iterations == 0 {
+            vec![0.0; self.grid.len()]
+        } else {
+            self.normal_displacement(&contact.pressure)
+        };
+        HalfSpaceSolution {
+            contact,
+            uz,
+            iterations,
+        }
+    }
+
+    /// The pressure and approach of [`HalfSpace::solve`] and its iteration count (0 when
+    /// nothing touches), without the displacement field. `relief` is not read when `force`
+    /// is not positive (it may then be empty).
+    ///
+    /// Only the cells the indentor covers (finite relief) can ever carry pressure, and only
+    /// the gap on those cells enters the iteration, so it runs on their bounding box alone,
+    /// with FFTs sized to the box (`elastic/conv.rs`): the same iterates as on the whole grid
+    /// (up to the rounding of the transforms) for a fraction of the work when the footprint
+    /// is small.
+    pub fn solve_pressure(
+        &self,
+        relief: &[f64],
+        force: f64,
+        tol: f64,
+        max_iter: usize,
+    ) -> (ContactSolution, usize) {
+        let (nx, ny) = (self.grid.nx, self.grid.ny);
+        let (mut i0, mut i1, mut j0, mut j1) = (nx, 0, ny, 0);
+        // Without load nothing touches, whatever `relief` holds (it is not read).
+        if force > 0.0 {
+            for j in 0..ny {
+                for i in 0..nx {
+                    if relief[j * nx + i].is_finite() {
+                        (i0, i1, j0, j1) = (i0.min(i), i1.max(i + 1), j0.min(j), j1.max(j + 1));
+                    }
+                }
+            }
+        }
+        let mut pressure = vec![0.0; nx * ny];
+        if i1 == 0 {
+            return (
+                ContactSolution {
+                    approach: 0.0,
+                    pressure,
+                },
+                0,
+            );
+        }
+        let (bx, by) = (i1 - i0, j1 - j0);
+        let window: Vec<f64> = (j0..j1)
+            .flat_map(|j| relief[j * nx + i0..j * nx + i1].iter().copied())
+            .collect();
+        let plan = self.plans.window(bx, by);
+        let area = self.grid.cell_area();
+        let (approach, p, iterations) = with_scratch(|s| {
+            let mut conv = |field: &[f64], out: &mut [f64]| {
+                plan.forward(field, bx, nonzero_rows(field, bx), s);
+                plan.multiply_one(&[(0, 1.0)], &s.spec, &mut s.acc);
+                plan.inverse(by, bx, out, s);
+            };
+            polonsky_keer(&window, area, force, tol, max_iter, &mut conv)
+        });
+        for (j, row) in p.chunks(bx).enumerate() {
+            pressure[(j0 + j) * nx + i0..(j0 + j) * nx + i1].copy_from_slice(row);
+        }
+        (ContactSolution { approach, pressure }, iterations)
+    }
+}
+
+/// The load-controlled conjugate-gradient iteration on one window: `relief` (m, infinite
+/// where uncovered) on cells of `area` (m^2), `conv` the normal displacement of a pressure
+/// field on the window. Returns the approach, the pressure and the iterations used.
+fn polonsky_keer(
+    relief: &[f64],
+    area: f64,
+    force: f64,
+    tol: f64,
+    max_iter: usize,
+    conv: &mut impl FnMut(&[f64], &mut [f64]),
+) -> (f64, Vec<f64>, usize) {
+    let n = relief.len();
+    let covered: Vec<bool> = relief.iter().map(|h| h.is_finite()).collect();
+    // Start from the Winkler solution: already the right shape of contact region.
+    let h_fin: Vec<f64> = relief
+        .iter()
+        .map(|&h| if h.is_finite() { h } else { 1.0 })
+        .collect();
+    let mut p = WinklerLayer { modulus: 1.0 }
+        .solve(relief, area, force)
+        .pressure;
+    let mut t = vec![0.0; n];
+    let mut g = vec![0.0; n];
+    let mut uz = vec![0.0; n];
+    let mut r = vec![0.0; n];
+    let mut g_old_norm = 1.0;
+    let mut conj = false;
+    let mut approach = 0.0;
+    let mut iterations = 0;
+    for it in 0..max_iter {
+        iterations = it + 1;
+        conv(&p, &mut uz);
+        // Gap without the approach; its mean over the contact is the approach itself.
+        let (mut sum, mut cnt) = (0.0, 0usize);
+        for i in 0..n {
+            g[i] = uz[i] + h_fin[i];
+            if p[i] > 0.0 {
+                sum += g[i];
+                cnt += 1;
+            }
+        }
+        approach = sum / cnt.max(1) as f64;
+        let mut g_norm = 0.0;
+        for i in 0..n {
+            g[i] -= approach;
+            if p[i] > 0.0 {
+                g_norm += g[i] * g[i];
+            }
+        }
+        for i in 0..n {
+            t[i] = if p[i] > 0.0 {
+                g[i] + if conj { g_norm / g_old_norm } else { 0.0 } * t[i]
+            } else {
+                0.0
+            };
+        }
+        g_old_norm = g_norm.max(1e-300);
+        conv(&t, &mut r);
+        let (mut rs, mut rc) = (0.0, 0usize);
+        for i in 0..n {
+            if p[i] > 0.0 {
+                rs += r[i];
+                rc += 1;
+            }
+        }
+        let rmean = rs / rc.max(1) as f64;
+        let (mut num, mut den) = (0.0, 0.0);
+        for i in 0..n {
+            r[i] -= rmean;
+            if p[i] > 0.0 {
+                num += g[i] * t[i];
+                den += r[i] * t[i];
+            }
+        }
+        let tau = if den.abs() > 0.0 { num / den } else { 0.0 };
+        let mut overlap = false;
+        for i in 0..n {
+            if p[i] > 0.0 {
+                p[i] = (p[i] - tau * t[i]).max(0.0);
+            } else if covered[i] && g[i] < 0.0 {
+                // Penetrating a free cell: bring it into the contact.
+                p[i] = -tau * g[i];
+                overlap = true;
+            }
+        }
+        conj = !overlap;
+        let total: f64 = p.iter().sum::<f64>() * area;
+        if total <= 0.0 {
+            break;
+        }
+        let scale = force / total;
+        p.iter_mut().for_each(|v| *v *= scale);
+        // Complementarity error: pressure times gap, relative to the load times approach.
+        let err: f64 = (0..n)
+            .filter(|&i| p[i] > 0.0)
+            .map(|i| p[i] * g[i].abs())
+            .sum::<f64>()
+            * area;
+        if err <= tol * force * approach.abs().max(1e-9) && it > 0 {
+            break;
+        }
+    }
+    (approach, p, iterations)
+}
