@@ -100,6 +100,18 @@ enum Command {
     /// and appended to --out with its mounting (left, right) and object. Ctrl-C ends the
     /// open trajectory cleanly; every trajectory is on disk as soon as it closes.
     Record(cli::devices::RecordArgs),
+    /// Write scripted demonstrations of one manipulation task (the policy stage): the
+    /// expert, with touch (or without, --no-touch), acting from a noisy pose estimate; each
+    /// episode observed through every sensor of [demos] on both fingers, with the padded
+    /// state and action at each control step, as one safetensors file per episode and
+    /// demos.json. Failed episodes are kept and flagged.
+    ///
+    /// Deterministic: byte-identical files at any thread count. A rerun keeps finished
+    /// episodes; the manifest is written last.
+    Demos(cli::tasks::DemosArgs),
+    /// Run a policy in closed loop on a task and score it: success per episode and a summary
+    /// table. Rollout episodes never share a scene with demonstrations.
+    Rollout(cli::tasks::RolloutArgs),
 }
 
 fn main() -> ExitCode {
@@ -116,6 +128,8 @@ fn main() -> ExitCode {
         Command::Reproduce(args) => cli::learn::reproduce(args),
         Command::Emulate(args) => cli::devices::emulate(args),
         Command::Record(args) => cli::devices::record(args),
+        Command::Demos(args) => cli::tasks::demos(args),
+        Command::Rollout(args) => cli::tasks::rollout(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

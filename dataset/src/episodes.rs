@@ -16,6 +16,7 @@
 //! | `object_pose` | F64 | [T, 7] | the task object's world pose: x y z (m), qx qy qz qw |
 //! | `S.daimon.*`, `S.eflesh.*`, `S.flexitac.*` | | | as in the paired dataset's shards |
 //! | `images.NAME` | U8 | [T, H, W, 3] | each camera's RGB frame (sRGB) |
+//! | `success` | U8 | [1] | 1 if the task succeeded |
 //!
 //! Step `k` holds the observation the policy saw and the action it then took. Readable from
 //! Python with `safetensors.numpy` and `json` alone.
@@ -133,7 +134,7 @@ fn f64_bytes<'a>(v: impl IntoIterator<Item = &'a f64>) -> Vec<u8> {
     v.into_iter().flat_map(|x| x.to_le_bytes()).collect()
 }
 
-/// Serializes an episode with the preset hash `config_sha256` and its outcome as its
+/// Serializes an episode with its outcome, and the preset hash `config_sha256` as its
 /// metadata.
 pub fn serialize_episode(
     d: &EpisodeData,
@@ -209,10 +210,9 @@ pub fn serialize_episode(
             frames.concat(),
         ));
     }
-    let meta = HashMap::from([
-        ("config_sha256".to_string(), config_sha256.to_string()),
-        ("success".to_string(), success.to_string()),
-    ]);
+    cols.push(("success".into(), Dtype::U8, vec![1], vec![u8::from(success)]));
+    // One metadata key: the serialization of several would follow the map's random order.
+    let meta = HashMap::from([("config_sha256".to_string(), config_sha256.to_string())]);
     serialize_columns(&cols, meta).map_err(|e| e.to_string())
 }
 
@@ -291,11 +291,13 @@ impl DemoWriter {
             return None;
         }
         let steps = meta.info("time")?.shape.first().copied()?;
+        let st = safetensors::SafeTensors::deserialize(&map).ok()?;
+        let success = st.tensor("success").ok()?.data().first().copied()? == 1;
         Some(EpisodeEntry {
             id,
             file,
             steps,
-            success: m.get("success")? == "true",
+            success,
             bytes: map.len() as u64,
         })
     }

@@ -8,11 +8,15 @@
 //! a mimic coupling, a compliant fixture for the object), the grasp protocol and its seeded
 //! randomization, and reading the pad contacts (normal force, shear, slip) out of the solver.
 //! It must not know how a sensor turns a contact into a signal (that is `sensor_models`, fed
-//! only through `Contact`), nor about datasets or learning. No rapier type appears in its
-//! public API.
+//! only through `Contact`), nor about datasets or learning. Its public API speaks f64
+//! nalgebra; rapier types appear only where a caller names what rapier holds (the cameras
+//! render a world and colour its colliders by handle).
+//!
+//! The policy stage's world lives here too: the Franka Panda ([`arm`]), the manipulation tasks
+//! with their scripted experts ([`task`]) and the RGB cameras ([`camera`]).
 //!
 //! Read [`Simulator`] and [`simulate_trajectory`] first, then [`Trajectory`] and
-//! [`ProtocolConfig`].
+//! [`ProtocolConfig`]; for the policy stage, [`task::Episode`] and [`task::Expert`].
 
 #![warn(missing_docs)]
 

@@ -105,7 +105,11 @@ fn survey_expert_success_with_and_without_touch() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(10);
+    let only = std::env::var("TACTX_SURVEY_TASKS").unwrap_or_default();
     for task in TaskKind::ALL {
+        if !only.is_empty() && !only.split(',').any(|t| t == task.name()) {
+            continue;
+        }
         for tactile in [true, false] {
             let t0 = std::time::Instant::now();
             let ok = (0..n)
@@ -214,4 +218,75 @@ fn calibrate_open_loop_reorientation() {
         ease_sum / 10.0 * 1e6,
         steps_sum / 10.0
     );
+}
+
+#[test]
+#[ignore = "timing: run with --release --ignored --nocapture"]
+fn time_one_control_step_of_a_demonstration() {
+    use rand::SeedableRng;
+    use sensor_models::{Daimon, DaimonParams, EFlesh, EFleshParams, FlexiTac, FlexiTacParams};
+    use sensor_models::{SensorModel, SensorParams};
+    use sim::camera::CameraSpec;
+    use std::time::Instant;
+    let arm = panda();
+    let cfg = TasksConfig::default();
+    let dir = asset("sensors");
+    let daimon = Daimon::new(DaimonParams::load(&dir.join("daimon.toml")).unwrap());
+    let eflesh = EFlesh::new(EFleshParams::load(&dir.join("eflesh.toml")).unwrap());
+    let flexitac = FlexiTac::new(FlexiTacParams::load(&dir.join("flexitac.toml")).unwrap());
+    let models: [(&str, &dyn SensorModel); 3] =
+        [("daimon", &daimon), ("eflesh", &eflesh), ("flexitac", &flexitac)];
+    for task in TaskKind::ALL {
+        let mut ep = Episode::new(&arm, &cfg, task, 7, 0).unwrap();
+        let mut expert = Expert::new(&ep, true);
+        let appearance = ep.world().appearance();
+        let ci = sim::task::Cameras::default();
+        let paper = sim::task::Cameras {
+            cam0: CameraSpec::PAPER,
+            cam1: CameraSpec::PAPER,
+        };
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let (mut physics, mut cam_ci, mut cam_paper) = (0.0, 0.0, 0.0);
+        let mut sensors = [0.0; 3];
+        let mut steps = 0;
+        let start = Instant::now();
+        while !ep.timed_out() {
+            let t = Instant::now();
+            let touches = ep.world_mut().touches();
+            for (k, (_, m)) in models.iter().enumerate() {
+                let t = Instant::now();
+                for touch in &touches {
+                    std::hint::black_box(m.observe(&touch.contact, &mut rng));
+                }
+                sensors[k] += t.elapsed().as_secs_f64();
+            }
+            let _ = t;
+            let t = Instant::now();
+            std::hint::black_box(ep.world().render(&ci, &appearance));
+            cam_ci += t.elapsed().as_secs_f64();
+            if steps % 10 == 0 {
+                let t = Instant::now();
+                std::hint::black_box(ep.world().render(&paper, &appearance));
+                cam_paper += t.elapsed().as_secs_f64() * 10.0;
+            }
+            let a = expert.act(&mut ep);
+            let t = Instant::now();
+            ep.step(&a);
+            physics += t.elapsed().as_secs_f64();
+            steps += 1;
+        }
+        let ms = |s: f64| 1e3 * s / steps as f64;
+        println!(
+            "{task:20} {steps} steps, {:.1} s: per step physics {:.2} ms, both cameras {:.2} ms \
+             (56 x 77) / {:.1} ms (224 x 308), both fingers daimon {:.2} / eflesh {:.3} / \
+             flexitac {:.3} ms",
+            start.elapsed().as_secs_f64(),
+            ms(physics),
+            ms(cam_ci),
+            ms(cam_paper),
+            ms(sensors[0]),
+            ms(sensors[1]),
+            ms(sensors[2]),
+        );
+    }
 }

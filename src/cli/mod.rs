@@ -6,6 +6,7 @@ pub mod data;
 pub mod devices;
 pub mod learn;
 pub mod probe;
+pub mod tasks;
 
 use std::path::PathBuf;
 

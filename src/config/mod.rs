@@ -12,11 +12,13 @@ use sim::ProtocolConfig;
 pub mod dataset;
 pub mod evaluate;
 pub mod reproduce;
+pub mod tasks;
 pub mod train;
 
 pub use dataset::DatasetConfig;
 pub use evaluate::EvalConfig;
 pub use reproduce::ReproduceConfig;
+pub use tasks::DemosConfig;
 pub use train::TrainConfig;
 
 /// An experiment preset.
@@ -43,6 +45,13 @@ pub struct Experiment {
     /// The representation study (`tactx reproduce`); defaults when absent.
     #[serde(default)]
     pub reproduce: Option<ReproduceConfig>,
+    /// The manipulation tasks (`tactx demos`, `tactx rollout`): the arm and each task's
+    /// section (fields of `sim::task::TasksConfig`); defaults when absent.
+    #[serde(default)]
+    pub tasks: Option<sim::task::TasksConfig>,
+    /// The scripted demonstrations (`tactx demos`); defaults when absent.
+    #[serde(default)]
+    pub demos: Option<DemosConfig>,
 }
 
 /// What every stage that simulates grasps takes from a preset: the seed of every draw and
@@ -110,6 +119,14 @@ impl Experiment {
         if let Some(s) = exp.reproduce.as_ref().and_then(|r| r.scaling.as_ref()) {
             s.validate()
                 .with_context(|| format!("{}: [reproduce.scaling]", path.display()))?;
+        }
+        if let Some(t) = &exp.tasks {
+            t.validate()
+                .with_context(|| format!("{}: [tasks]", path.display()))?;
+        }
+        if let Some(d) = &exp.demos {
+            d.validate()
+                .with_context(|| format!("{}: [demos]", path.display()))?;
         }
         if let Some(e) = &exp.evaluate {
             e.validate()

@@ -341,3 +341,82 @@ impl TaskWorld {
         ]
     }
 }
+
+/// A collider's primitive, for drawing the scene (rerun).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum VisualShape {
+    /// A box of half-extents (m).
+    Box([f64; 3]),
+    /// A ball of radius (m).
+    Sphere(f64),
+    /// A cylinder along its pose's z: radius and half-length (m).
+    Cylinder(f64, f64),
+    /// A capsule along its pose's z: radius and half-length of its segment (m).
+    Capsule(f64, f64),
+}
+
+/// One drawable collider: its world pose, primitive and albedo.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Visual {
+    /// World pose (the primitive's axis along its z where it has one).
+    pub pose: Isometry3<f64>,
+    /// The primitive.
+    pub shape: VisualShape,
+    /// RGB albedo (0..1).
+    pub colour: [f32; 3],
+}
+
+impl TaskWorld {
+    /// Every collider of the scene that is a box, ball, cylinder or capsule (the robot's
+    /// links, the pads, the table, the objects), with the cameras' colours.
+    pub fn visuals(&self, appearance: &crate::camera::Appearance) -> Vec<Visual> {
+        use crate::convert::vec_from_rapier;
+        let y_to_z = nalgebra::UnitQuaternion::from_axis_angle(
+            &Vector3::x_axis(),
+            -std::f64::consts::FRAC_PI_2,
+        );
+        let mut out = Vec::new();
+        for (h, c) in self.sim.world().colliders.iter() {
+            if c.is_sensor() {
+                continue;
+            }
+            let pose = pose_from_rapier(c.position());
+            let colour = appearance.albedo_of(h);
+            let s = c.shape();
+            let (pose, shape) = if let Some(b) = s.as_cuboid() {
+                let e = vec_from_rapier(b.half_extents);
+                (pose, VisualShape::Box([e.x, e.y, e.z]))
+            } else if let Some(b) = s.as_ball() {
+                (pose, VisualShape::Sphere(b.radius as f64))
+            } else if let Some(cy) = s.as_cylinder() {
+                // parry's cylinders run along y.
+                (
+                    pose * Isometry3::from_parts(nalgebra::Translation3::identity(), y_to_z),
+                    VisualShape::Cylinder(cy.radius as f64, cy.half_height as f64),
+                )
+            } else if let Some(cap) = s.as_capsule() {
+                let (a, b) = (vec_from_rapier(cap.segment.a), vec_from_rapier(cap.segment.b));
+                let axis = b - a;
+                let rot = nalgebra::UnitQuaternion::rotation_between(&Vector3::z(), &axis)
+                    .unwrap_or_else(|| {
+                        nalgebra::UnitQuaternion::from_axis_angle(
+                            &Vector3::x_axis(),
+                            std::f64::consts::PI,
+                        )
+                    });
+                (
+                    pose * Isometry3::from_parts(((a + b) * 0.5).into(), rot),
+                    VisualShape::Capsule(cap.radius as f64, 0.5 * axis.norm()),
+                )
+            } else {
+                continue;
+            };
+            out.push(Visual {
+                pose,
+                shape,
+                colour,
+            });
+        }
+        out
+    }
+}

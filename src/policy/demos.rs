@@ -1,0 +1,70 @@
+//! `tactx demos`: the scripted expert's demonstrations of one task, observed through every
+//! sensor, written through the `dataset` crate's episode writer (one file per episode,
+//! atomic, the manifest last; a rerun keeps finished episodes).
+
+use std::path::Path;
+
+use anyhow::Result;
+use rayon::prelude::*;
+
+use dataset::episodes::{CameraEntry, DEMOS_FORMAT, DemoManifest, DemoWriter, EpisodeEntry};
+use sensor_models::SensorKind;
+
+use super::rollout::{Harness, run_episode};
+use super::{ExpertPolicy, Policy};
+
+/// Every sensor, in the order demonstrations store them.
+pub const SENSORS: [SensorKind; 3] = [SensorKind::Daimon, SensorKind::EFlesh, SensorKind::FlexiTac];
+
+/// Writes episodes `0..episodes` of `h`'s task by the expert (`tactile` or not) into `out`,
+/// in parallel on the current rayon pool; the files are the same whatever the thread count.
+pub fn write_demos(
+    h: &Harness,
+    tactile: bool,
+    episodes: u64,
+    preset_text: &str,
+    out: &Path,
+    progress: &indicatif::ProgressBar,
+) -> Result<DemoManifest> {
+    let header = DemoManifest {
+        format: DEMOS_FORMAT.into(),
+        task: h.task.name().into(),
+        policy: ExpertPolicy::new(tactile).name(),
+        config: preset_text.into(),
+        config_sha256: dataset::writer::config_sha256(preset_text),
+        control_hz: sim::arm::CONTROL_HZ,
+        sensors: h.observe.to_vec(),
+        cameras: h
+            .cameras
+            .map(|c| {
+                [("cam0", c.cam0), ("cam1", c.cam1)]
+                    .map(|(name, s)| CameraEntry {
+                        name: name.into(),
+                        width: s.width,
+                        height: s.height,
+                    })
+                    .to_vec()
+            })
+            .unwrap_or_default(),
+        episodes: Vec::new(),
+    };
+    let writer = DemoWriter::open(out, header)?;
+    progress.set_length(episodes);
+    let entries: Vec<EpisodeEntry> = (0..episodes)
+        .into_par_iter()
+        .map(|id| {
+            let entry = match writer.existing(id) {
+                Some(e) => e,
+                None => {
+                    let mut policy = ExpertPolicy::new(tactile);
+                    let o = run_episode(h, &mut policy, id, true, None)?;
+                    let data = o.data.expect("recorded");
+                    writer.write(id, &data, o.success)?
+                }
+            };
+            progress.inc(1);
+            Ok(entry)
+        })
+        .collect::<Result<_>>()?;
+    Ok(writer.finish(entries)?)
+}
