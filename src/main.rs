@@ -48,7 +48,10 @@ enum Command {
     Merge(cli::data::MergeArgs),
     /// Show one trajectory of a dataset in rerun, on a per-frame timeline: pads and indentor
     /// with their poses, contact forces, Daimon depth and shear images, the eFlesh field
-    /// (arrows and values per magnetometer), the FlexiTac grid.
+    /// (arrows and values per magnetometer), the FlexiTac grid. Given a demonstrations
+    /// folder, one episode: the arm and objects, both cameras, each pad's force, every
+    /// tactile signal, the actions and the expert's phase, simulated again and checked
+    /// action by action against the recording.
     ///
     /// With --save the recording is written to a file and no viewer is needed; without it a
     /// rerun viewer is spawned (the `rerun` binary must be on PATH).
@@ -109,6 +112,10 @@ enum Command {
     /// Deterministic: byte-identical files at any thread count. A rerun keeps finished
     /// episodes; the manifest is written last.
     Demos(cli::tasks::DemosArgs),
+    /// Export demonstrations as a LeRobot v3.0 dataset (parquet frames with the state,
+    /// action, both camera images and one sensor's tactile channels; meta/info.json,
+    /// stats.json, tasks and episodes), so LeRobot's own policies can train on them.
+    ExportLerobot(cli::tasks::ExportLerobotArgs),
     /// Run a policy in closed loop on a task and score it: success per episode and a summary
     /// table. Rollout episodes never share a scene with demonstrations.
     Rollout(cli::tasks::RolloutArgs),
@@ -130,6 +137,7 @@ fn main() -> ExitCode {
         Command::Record(args) => cli::devices::record(args),
         Command::Demos(args) => cli::tasks::demos(args),
         Command::Rollout(args) => cli::tasks::rollout(args),
+        Command::ExportLerobot(args) => cli::tasks::export_lerobot(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

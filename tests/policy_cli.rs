@@ -77,6 +77,45 @@ fn demos_are_the_same_at_any_thread_count_and_python_reads_them() {
         String::from_utf8_lossy(&py.stderr)
     );
     assert!(String::from_utf8_lossy(&py.stdout).contains("2 episodes"));
+
+    // One episode in rerun: simulated again and checked against the recording.
+    let rrd = dir.path().join("demo.rrd");
+    let view = [
+        "view",
+        a.to_str().unwrap(),
+        "--episode",
+        "1",
+        "--save",
+        rrd.to_str().unwrap(),
+    ];
+    let line = ok(&tactx(&view).output().unwrap());
+    assert!(line.contains("saved"), "{line}");
+    assert!(std::fs::metadata(&rrd).unwrap().len() > 100_000);
+    let e = err_line(
+        &tactx(&["view", a.to_str().unwrap(), "--episode", "7"])
+            .output()
+            .unwrap(),
+    );
+    assert!(e.contains("no episode 7"), "{e}");
+
+    // The LeRobot export of the same demonstrations, and a sensor they were not seen by.
+    let lr = dir.path().join("lerobot");
+    let export = |sensor: &str| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_tactx"));
+        c.args(["export-lerobot", a.to_str().unwrap(), "--sensor", sensor])
+            .args(["--out", lr.to_str().unwrap()]);
+        c
+    };
+    let line = ok(&export("flexitac").output().unwrap());
+    assert!(
+        line.contains("2 episodes") && line.contains("30 fps"),
+        "{line}"
+    );
+    let info = std::fs::read_to_string(lr.join("meta/info.json")).unwrap();
+    assert!(info.contains("\"codebase_version\": \"v3.0\""), "{info}");
+    assert!(lr.join("data/chunk-000/file-000.parquet").is_file());
+    let e = err_line(&export("daimon").output().unwrap());
+    assert!(e.contains("daimon"), "{e}");
 }
 
 #[test]

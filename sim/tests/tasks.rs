@@ -290,3 +290,35 @@ fn time_one_control_step_of_a_demonstration() {
         );
     }
 }
+
+#[test]
+#[ignore = "calibration of the open-loop reorientation: --release --ignored --nocapture"]
+fn search_the_best_open_loop_reorientation() {
+    // The strongest expert without touch: the (ease, duration) schedule that succeeds most
+    // often over episodes 0-9 of seed 99, apart from the seeds the rates are measured on.
+    let arm = panda();
+    let mut best = (0, 0.0, 0);
+    for ease_um in [-150.0, -100.0, -60.0, -30.0, 0.0, 30.0, 60.0] {
+        for steps in [100u32, 150, 200, 250] {
+            let mut cfg = TasksConfig::default();
+            cfg.reorientation.open_loop_ease = ease_um * 1e-6;
+            cfg.reorientation.open_loop_steps = steps;
+            let ok = (0..10)
+                .filter(|&e| {
+                    let mut ep = Episode::new(&arm, &cfg, TaskKind::Reorientation, 99, e).unwrap();
+                    let mut expert = Expert::new(&ep, false);
+                    while !ep.timed_out() {
+                        let a = expert.act(&mut ep);
+                        ep.step(&a);
+                    }
+                    ep.success()
+                })
+                .count();
+            println!("ease {ease_um:6.1} um, {steps} steps: {ok}/10");
+            if ok > best.0 {
+                best = (ok, ease_um, steps);
+            }
+        }
+    }
+    println!("best: {:.1} um, {} steps: {}/10", best.1, best.2, best.0);
+}

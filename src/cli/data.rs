@@ -64,9 +64,9 @@ pub struct MergeArgs {
 #[cfg(feature = "rerun")]
 #[derive(Debug, Args)]
 pub struct ViewArgs {
-    /// Dataset folder (written by `tactx generate`).
+    /// Dataset folder (written by `tactx generate`), or demonstrations (`tactx demos`).
     dir: PathBuf,
-    /// Trajectory id to show.
+    /// Trajectory (or episode) id to show.
     #[arg(long, default_value_t = 0)]
     episode: u64,
     /// Write the recording to this .rrd file instead of spawning a viewer.
@@ -184,6 +184,9 @@ pub fn merge(args: MergeArgs) -> Result<()> {
 #[cfg(feature = "rerun")]
 pub fn view(args: ViewArgs) -> Result<()> {
     let assets = args.assets.paths();
+    if args.dir.join(dataset::episodes::DEMOS_MANIFEST).is_file() {
+        return view_demo(&args, &assets);
+    }
     let ds = crate::dataset::Dataset::open(&args.dir)?;
     let k = ds
         .manifest
@@ -209,13 +212,42 @@ pub fn view(args: ViewArgs) -> Result<()> {
             println!("saved {}", path.display());
         }
         None => {
-            let rec = rerun::RecordingStreamBuilder::new("tactx_view").spawn().map_err(|e| {
-                let first = e.to_string().lines().next().unwrap_or_default().to_string();
-                anyhow::anyhow!("cannot spawn a rerun viewer ({first}); install one (pip install rerun-sdk==0.36.3) or use --save FILE.rrd")
-            })?;
+            let rec = spawn_viewer()?;
             crate::recording::log_trajectory(&rec, &ds, k, &catalogue, &daimon, &eflesh)?;
             rec.flush_blocking()?;
         }
     }
     Ok(())
+}
+
+/// `tactx view` of a demonstrations folder.
+#[cfg(feature = "rerun")]
+fn view_demo(args: &ViewArgs, assets: &AssetPaths) -> Result<()> {
+    crate::policy::view::find(&args.dir, args.episode)?;
+    match &args.save {
+        Some(path) => {
+            let (rec, tmp) = crate::recording::create("tactx_view", path)?;
+            crate::policy::view::view_demo(&rec, &args.dir, args.episode, assets)?;
+            crate::recording::finish(rec, tmp, path)?;
+            println!("saved {}", path.display());
+        }
+        None => {
+            let rec = spawn_viewer()?;
+            crate::policy::view::view_demo(&rec, &args.dir, args.episode, assets)?;
+            rec.flush_blocking()?;
+        }
+    }
+    Ok(())
+}
+
+/// A rerun viewer, spawned (the `rerun` binary must be on PATH).
+#[cfg(feature = "rerun")]
+fn spawn_viewer() -> Result<rerun::RecordingStream> {
+    rerun::RecordingStreamBuilder::new("tactx_view").spawn().map_err(|e| {
+        let first = e.to_string().lines().next().unwrap_or_default().to_string();
+        anyhow::anyhow!(
+            "cannot spawn a rerun viewer ({first}); install one (pip install rerun-sdk==0.36.3) \
+             or use --save FILE.rrd"
+        )
+    })
 }

@@ -39,6 +39,45 @@ pub struct DemosArgs {
     assets: AssetArgs,
 }
 
+/// Arguments of `tactx export-lerobot`.
+#[derive(Debug, Args)]
+pub struct ExportLerobotArgs {
+    /// Demonstrations folder (written by `tactx demos`).
+    demos: PathBuf,
+    /// The sensor whose observations become `observation.tactile.left` and `.right`.
+    #[arg(long)]
+    sensor: String,
+    /// Output folder: the LeRobot v3.0 dataset.
+    #[arg(long)]
+    out: PathBuf,
+    /// Side of the exported Daimon map (px): 224 keeps every pixel, a divisor of 224
+    /// averages square blocks.
+    #[arg(long, default_value_t = 224)]
+    daimon_resolution: usize,
+    /// Leave out the demonstrations whose task failed.
+    #[arg(long)]
+    only_successful: bool,
+}
+
+/// Runs `tactx export-lerobot`.
+pub fn export_lerobot(args: ExportLerobotArgs) -> Result<()> {
+    let sensor = parse_sensor(&args.sensor)?;
+    let opts = lerobot::ExportOptions {
+        daimon_resolution: args.daimon_resolution,
+        only_successful: args.only_successful,
+    };
+    let s = lerobot::export_with(&args.demos, sensor, &args.out, &opts)?;
+    println!(
+        "{} episodes, {} frames at {} fps ({} failed left out) -> {}",
+        s.episodes,
+        s.frames,
+        s.fps,
+        s.skipped_failed,
+        args.out.display()
+    );
+    Ok(())
+}
+
 /// Arguments of `tactx rollout`.
 #[derive(Debug, Args)]
 pub struct RolloutArgs {

@@ -89,7 +89,12 @@ impl Experiment {
     pub fn load(path: &Path) -> Result<Self> {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("{}: cannot read", path.display()))?;
-        let exp: Self = toml::from_str(&text).map_err(|e| {
+        Self::from_text(&text, path)
+    }
+
+    /// Parses and checks a preset's `text` (read from `path`, which errors name).
+    pub fn from_text(text: &str, path: &Path) -> Result<Self> {
+        let exp: Self = toml::from_str(text).map_err(|e| {
             let msg = e
                 .to_string()
                 .lines()

@@ -12,6 +12,8 @@ pub mod demos;
 #[cfg(feature = "rerun")]
 pub mod record;
 pub mod rollout;
+#[cfg(feature = "rerun")]
+pub mod view;
 
 use sensor_models::{Observation, SensorKind};
 use sim::arm::ArmAction;
