@@ -180,10 +180,10 @@ fn trace_one_episode() {
 }
 
 #[test]
-#[ignore = "calibration of the open-loop reorientation: --release --ignored --nocapture"]
-fn calibrate_open_loop_reorientation() {
-    // On seed 99, apart from the seeds the success rates are measured on; the means are
-    // `ReorientationConfig::open_loop_*`'s defaults.
+#[ignore = "the tactile reorientation, episode by episode: --release --ignored --nocapture"]
+fn trace_the_tactile_reorientation() {
+    // How far the tactile expert eased the grip and for how long, per episode of seed 99
+    // (TACTX_CALIBRATION_SEED), apart from the seeds the success rates are measured on.
     let arm = panda();
     let cfg = TasksConfig::default();
     let (mut ease_sum, mut steps_sum) = (0.0, 0.0);

@@ -192,12 +192,13 @@ pub struct ReorientationConfig {
     /// Success within this of the target (degrees) (default: 6).
     pub tolerance_deg: f64,
     /// The expert without touch eases the grip, over 40 control steps, to this much below the
-    /// bar's held width (m; negative: a hair wider) (default: 7e-6) ...
+    /// bar's held width (m; negative: a hair wider) (default: 0) ...
     pub open_loop_ease: f64,
-    /// ... and grips again after this many control steps of easing (default: 190). Both are
-    /// the means of the tactile expert's own at the moment it gripped again, over episodes
-    /// 0-9 of seed 99 (apart from every seed a success rate is measured on): the schedule
-    /// that turns the mean bar by the target.
+    /// ... and grips again after this many control steps of easing (default: 200). Both are
+    /// the best schedule of a grid (ease -150 to 60 um, 100 to 250 steps) over episodes 0-9
+    /// of seed 99, apart from every seed a success rate is measured on
+    /// (`search_the_best_open_loop_reorientation`): the strongest expert without touch of
+    /// that family, 4/10 there.
     pub open_loop_steps: u32,
 }
 
@@ -208,8 +209,8 @@ impl Default for ReorientationConfig {
             estimate_noise: 0.008,
             target_deg: 40.0,
             tolerance_deg: 6.0,
-            open_loop_ease: 7e-6,
-            open_loop_steps: 190,
+            open_loop_ease: 0.0,
+            open_loop_steps: 200,
         }
     }
 }
