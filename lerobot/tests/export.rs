@@ -106,7 +106,7 @@ fn an_export_reads_back_with_continuous_indices_and_hand_checked_stats() {
     assert_eq!((img.width(), img.height()), (5, 2));
     assert_eq!(
         img.as_raw()[1],
-        ((37 + 5 + 3) % 256) as u8,
+        (37 + 5 + 3) as u8,
         "episode 1, step 0, cam1"
     );
     let paths = cam.column_by_name("path").unwrap().as_string::<i32>();

@@ -139,7 +139,7 @@ fn trace_one_episode() {
     while !ep.timed_out() {
         let a = expert.act(&mut ep);
         ep.step(&a);
-        if ep.steps() % 10 == 0 {
+        if ep.steps().is_multiple_of(10) {
             let p = ep.world().object_pose(ep.object()).translation;
             let tcp = ep
                 .world()

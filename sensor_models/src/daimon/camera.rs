@@ -195,7 +195,7 @@ pub(super) fn correlated_noise(
 /// `f32` is an integer already (and NaN and the infinities pass through).
 #[inline(always)]
 pub(super) fn round(x: f32) -> f32 {
-    if !(x.abs() < 8_388_608.0) {
+    if x.is_nan() || x.abs() >= 8_388_608.0 {
         return x;
     }
     let t = x as i32 as f32;

@@ -179,7 +179,6 @@ fn dilate(mask: &[bool], nx: usize, ny: usize) -> Vec<bool> {
 }
 
 /// Normalized Gaussian taps for standard deviation `sigma` (px); a single tap when 0.
-
 fn gaussian_taps(sigma: f64) -> Vec<f32> {
     if sigma <= 0.0 {
         return vec![1.0];

@@ -282,7 +282,7 @@ impl TasksConfig {
         pos("reorientation.time_limit_s", r.time_limit_s)?;
         pos("reorientation.estimate_noise", r.estimate_noise + 1e-12)?;
         pos("reorientation.tolerance_deg", r.tolerance_deg)?;
-        if !(r.open_loop_ease.abs() < 1e-3) {
+        if !r.open_loop_ease.is_finite() || r.open_loop_ease.abs() >= 1e-3 {
             return Err(SimError::config(
                 "tasks.reorientation.open_loop_ease",
                 format!("within +-0.001 m, got {}", r.open_loop_ease),

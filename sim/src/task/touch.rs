@@ -149,10 +149,10 @@ pub fn edge_angle(contact: &Contact, near: Option<(f64, f64)>) -> Option<f64> {
             // Only edges within `window` of `near` (an object's end, at right angles to its
             // long edges, is left out while the edge is tracked).
             let edge = gy.atan2(gx) + std::f64::consts::FRAC_PI_2;
-            if let Some((near, window)) = near {
-                if fold(edge - near).abs() > window {
-                    continue;
-                }
+            if let Some((near, window)) = near
+                && fold(edge - near).abs() > window
+            {
+                continue;
             }
             jxx += gx * gx;
             jyy += gy * gy;
