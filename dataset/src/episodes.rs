@@ -210,7 +210,12 @@ pub fn serialize_episode(
             frames.concat(),
         ));
     }
-    cols.push(("success".into(), Dtype::U8, vec![1], vec![u8::from(success)]));
+    cols.push((
+        "success".into(),
+        Dtype::U8,
+        vec![1],
+        vec![u8::from(success)],
+    ));
     // One metadata key: the serialization of several would follow the map's random order.
     let meta = HashMap::from([("config_sha256".to_string(), config_sha256.to_string())]);
     serialize_columns(&cols, meta).map_err(|e| e.to_string())

@@ -234,8 +234,11 @@ fn time_one_control_step_of_a_demonstration() {
     let daimon = Daimon::new(DaimonParams::load(&dir.join("daimon.toml")).unwrap());
     let eflesh = EFlesh::new(EFleshParams::load(&dir.join("eflesh.toml")).unwrap());
     let flexitac = FlexiTac::new(FlexiTacParams::load(&dir.join("flexitac.toml")).unwrap());
-    let models: [(&str, &dyn SensorModel); 3] =
-        [("daimon", &daimon), ("eflesh", &eflesh), ("flexitac", &flexitac)];
+    let models: [(&str, &dyn SensorModel); 3] = [
+        ("daimon", &daimon),
+        ("eflesh", &eflesh),
+        ("flexitac", &flexitac),
+    ];
     for task in TaskKind::ALL {
         let mut ep = Episode::new(&arm, &cfg, task, 7, 0).unwrap();
         let mut expert = Expert::new(&ep, true);

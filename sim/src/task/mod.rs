@@ -35,9 +35,7 @@ use crate::error::SimError;
 
 pub use expert::Expert;
 pub use scenes::{Episode, Setup};
-pub use world::{
-    Cameras, PadTouch, TABLE_COLOUR, TaskObject, TaskWorld, Visual, VisualShape,
-};
+pub use world::{Cameras, PadTouch, TABLE_COLOUR, TaskObject, TaskWorld, Visual, VisualShape};
 
 /// Episode ids of demonstrations are below this; closed-loop rollouts number theirs from it,
 /// so a rollout never replays a demonstration's scene (episode seeds are

@@ -395,7 +395,10 @@ impl TaskWorld {
                     VisualShape::Cylinder(cy.radius as f64, cy.half_height as f64),
                 )
             } else if let Some(cap) = s.as_capsule() {
-                let (a, b) = (vec_from_rapier(cap.segment.a), vec_from_rapier(cap.segment.b));
+                let (a, b) = (
+                    vec_from_rapier(cap.segment.a),
+                    vec_from_rapier(cap.segment.b),
+                );
                 let axis = b - a;
                 let rot = nalgebra::UnitQuaternion::rotation_between(&Vector3::z(), &axis)
                     .unwrap_or_else(|| {
