@@ -32,6 +32,11 @@ impl AssetPaths {
         self.dir.join("franka_hand.urdf")
     }
 
+    /// The arm URDF (the Panda to its flange; the hand is composed onto it).
+    pub fn arm(&self) -> PathBuf {
+        self.dir.join("franka_panda.urdf")
+    }
+
     /// The indentor catalogue.
     pub fn indentors(&self) -> PathBuf {
         self.dir.join("indentors.toml")

@@ -75,6 +75,25 @@ pub fn is_partial(path: &Path) -> bool {
     path.extension().is_some_and(|x| x == "partial")
 }
 
+/// Creates the folder `dir` (and its parents) and removes what interrupted writes left in
+/// it; the error says which step failed.
+pub fn prepare_dir(dir: &Path) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create the output folder: {e}"))?;
+    let name = dir
+        .file_name()
+        .map(|n| n.to_string_lossy())
+        .unwrap_or_default();
+    let list_err = |e: std::io::Error| format!("cannot list {name}/: {e}");
+    for entry in std::fs::read_dir(dir).map_err(list_err)? {
+        let path = entry.map_err(list_err)?.path();
+        if is_partial(&path) {
+            std::fs::remove_file(&path)
+                .map_err(|e| format!("cannot remove {}: {e}", path.display()))?;
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -262,17 +262,7 @@ impl DemoWriter {
                 ..header
             }
         };
-        let eps = dir.join("episodes");
-        std::fs::create_dir_all(&eps)
-            .map_err(|e| out_err(format!("cannot create the output folder: {e}")))?;
-        let list_err = |e: std::io::Error| out_err(format!("cannot list episodes/: {e}"));
-        for entry in std::fs::read_dir(&eps).map_err(list_err)? {
-            let path = entry.map_err(list_err)?.path();
-            if crate::atomic::is_partial(&path) {
-                std::fs::remove_file(&path)
-                    .map_err(|e| out_err(format!("cannot remove {}: {e}", path.display())))?;
-            }
-        }
+        crate::atomic::prepare_dir(&dir.join("episodes")).map_err(out_err)?;
         Ok(Self {
             dir: dir.to_path_buf(),
             manifest,
@@ -370,7 +360,10 @@ impl Demos {
         let e = &self.manifest.episodes[k];
         let path = self.dir.join(&e.file);
         let bad = |what: String| DatasetError::shard(path.clone(), what);
-        let bytes = std::fs::read(&path).map_err(|err| bad(format!("cannot read: {err}")))?;
+        let file = std::fs::File::open(&path).map_err(|err| bad(format!("cannot read: {err}")))?;
+        // SAFETY: the file is only read; writers replace files by rename, never in place.
+        let bytes = unsafe { memmap2::Mmap::map(&file) }
+            .map_err(|err| bad(format!("cannot map: {err}")))?;
         if bytes.len() as u64 != e.bytes {
             return Err(bad(format!(
                 "is {} bytes, the manifest says {}: truncated or replaced",

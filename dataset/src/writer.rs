@@ -125,17 +125,7 @@ impl DatasetWriter {
                 trajectories: Vec::new(),
             }
         };
-        let shards = dir.join("shards");
-        std::fs::create_dir_all(&shards)
-            .map_err(|e| out_err(format!("cannot create the output folder: {e}")))?;
-        let list_err = |e: std::io::Error| out_err(format!("cannot list shards/: {e}"));
-        for entry in std::fs::read_dir(&shards).map_err(list_err)? {
-            let path = entry.map_err(list_err)?.path();
-            if crate::atomic::is_partial(&path) {
-                std::fs::remove_file(&path)
-                    .map_err(|e| out_err(format!("cannot remove {}: {e}", path.display())))?;
-            }
-        }
+        crate::atomic::prepare_dir(&dir.join("shards")).map_err(out_err)?;
         Ok(Self {
             dir: dir.to_path_buf(),
             manifest,

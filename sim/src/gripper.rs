@@ -244,22 +244,7 @@ impl Gripper {
         let poses = model.body_poses(&qs);
         let mut bodies = Vec::with_capacity(model.bodies.len());
         for (b, desc) in model.bodies.iter().enumerate() {
-            let inertia = desc.inertia.map(|v| v as f32);
-            let mprops = MassProperties::with_inertia_matrix(
-                vec_to_rapier(&desc.com),
-                desc.mass as f32,
-                Matrix::from_cols_array(&[
-                    inertia[(0, 0)],
-                    inertia[(1, 0)],
-                    inertia[(2, 0)],
-                    inertia[(0, 1)],
-                    inertia[(1, 1)],
-                    inertia[(2, 1)],
-                    inertia[(0, 2)],
-                    inertia[(1, 2)],
-                    inertia[(2, 2)],
-                ]),
-            );
+            let mprops = mass_properties(desc);
             // The arm holds the hand up (as the Franka's gravity compensation does).
             let rb = RigidBodyBuilder::dynamic()
                 .pose(pose_to_rapier(&(base * poses[b])))
@@ -651,6 +636,27 @@ fn skin_plane(
         UnitQuaternion::identity(),
     )))
     .density(0.0)
+}
+
+/// A body's mass, centre of mass and inertia tensor (from its URDF inertials) as rapier's
+/// mass properties.
+pub(crate) fn mass_properties(desc: &crate::urdf::BodyDesc) -> MassProperties {
+    let i = desc.inertia.map(|v| v as f32);
+    MassProperties::with_inertia_matrix(
+        vec_to_rapier(&desc.com),
+        desc.mass as f32,
+        Matrix::from_cols_array(&[
+            i[(0, 0)],
+            i[(1, 0)],
+            i[(2, 0)],
+            i[(0, 1)],
+            i[(1, 1)],
+            i[(2, 1)],
+            i[(0, 2)],
+            i[(1, 2)],
+            i[(2, 2)],
+        ]),
+    )
 }
 
 /// The rapier collider of a URDF collision primitive at `pose` in its body (massless: the

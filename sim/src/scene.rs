@@ -100,6 +100,28 @@ impl Default for PhysicsConfig {
 }
 
 impl PhysicsConfig {
+    /// An empty rapier world with these physics (z up, gravity along -z) stepping by `dt`
+    /// (s): the one place integration parameters are set, for the grasp scene and the arm.
+    pub(crate) fn world(&self, dt: f64) -> PhysicsWorld {
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, 0.0, -self.gravity as f32);
+        let p = &mut world.integration_parameters;
+        p.dt = dt as f32;
+        p.num_solver_iterations = self.substeps;
+        p.length_unit = self.length_unit as f32;
+        p.normalized_max_corrective_velocity =
+            (self.max_corrective_velocity / self.length_unit) as f32;
+        // Stale recycled contacts misreport geometry (docs/crate-notes.md, rapier): always
+        // recompute.
+        p.contact_recycling = false;
+        p.contact_softness = SpringCoefficients::new(
+            self.contact_frequency as f32,
+            self.contact_damping_ratio as f32,
+        );
+        p.static_contact_softness = p.contact_softness;
+        world
+    }
+
     /// Checks every field; the error names the first bad one.
     pub fn validate(&self) -> Result<(), SimError> {
         let positive = |name: &str, v: f64, unit: &str| {
@@ -205,22 +227,7 @@ impl Scene {
         cfg: &PhysicsConfig,
         dt: f64,
     ) -> Result<Self, SimError> {
-        let mut world = PhysicsWorld::new();
-        world.gravity = Vector::new(0.0, 0.0, -cfg.gravity as f32);
-        let p = &mut world.integration_parameters;
-        p.dt = dt as f32;
-        p.num_solver_iterations = cfg.substeps;
-        p.length_unit = cfg.length_unit as f32;
-        p.normalized_max_corrective_velocity =
-            (cfg.max_corrective_velocity / cfg.length_unit) as f32;
-        // Stale recycled contacts misreport geometry (docs/crate-notes.md, rapier): always
-        // recompute.
-        p.contact_recycling = false;
-        p.contact_softness = SpringCoefficients::new(
-            cfg.contact_frequency as f32,
-            cfg.contact_damping_ratio as f32,
-        );
-        p.static_contact_softness = p.contact_softness;
+        let mut world = cfg.world(dt);
 
         let servo = cfg.servo();
         let world_grasp = world_from_grasp();

@@ -122,10 +122,8 @@ fn load(
     assets: &AssetArgs,
 ) -> Result<(Experiment, PandaArm, TasksConfig, crate::sensors::SensorSet)> {
     let exp = Experiment::load(config)?;
-    let paths = assets.paths();
-    let arm = PandaArm::load(&paths.dir.join("franka_panda.urdf"), &paths.gripper())?;
+    let (arm, sensors) = crate::policy::load_assets(&assets.paths())?;
     let tasks = exp.tasks.clone().unwrap_or_default();
-    let sensors = crate::sensors::SensorSet::load(&paths.sensors())?;
     Ok((exp, arm, tasks, sensors))
 }
 
@@ -190,8 +188,7 @@ pub fn rollout(args: RolloutArgs) -> Result<()> {
     crate::policy::policy_by_name(&args.policy)?;
     let (exp, arm, tasks, sensors) = load(&args.config, &args.assets)?;
     let observe = [sensor];
-    let demos_cfg = exp.demos.clone().unwrap_or_default();
-    let mut h = Harness {
+    let h = Harness {
         arm: &arm,
         tasks: &tasks,
         task,
@@ -202,7 +199,11 @@ pub fn rollout(args: RolloutArgs) -> Result<()> {
     };
     #[cfg(feature = "rerun")]
     if let Some(path) = &args.save {
-        h.cameras = Some(&demos_cfg.cameras);
+        let cameras = exp.demos.clone().unwrap_or_default().cameras;
+        let h = Harness {
+            cameras: Some(&cameras),
+            ..h
+        };
         let (rec, tmp) = crate::recording::create("tactx_rollout", path)?;
         let daimon = sensors.daimon.params().clone();
         let mut outcomes = Vec::new();
@@ -223,8 +224,6 @@ pub fn rollout(args: RolloutArgs) -> Result<()> {
         crate::recording::finish(rec, tmp, path)?;
         return report(task, &args, &outcomes);
     }
-    let _ = &mut h;
-    let _ = &demos_cfg;
     use rayon::prelude::*;
     let outcomes = pool(args.threads)?.install(|| {
         (0..args.episodes)

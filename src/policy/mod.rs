@@ -77,6 +77,14 @@ impl Policy for ExpertPolicy {
     }
 }
 
+/// The robot (the arm with the hand) and the three sensor models of an assets folder.
+pub fn load_assets(
+    assets: &crate::assets::AssetPaths,
+) -> anyhow::Result<(sim::arm::PandaArm, crate::sensors::SensorSet)> {
+    let arm = sim::arm::PandaArm::load(&assets.arm(), &assets.gripper())?;
+    Ok((arm, crate::sensors::SensorSet::load(&assets.sensors())?))
+}
+
 /// The policy names `tactx rollout --policy` accepts.
 pub const POLICIES: [&str; 2] = ["expert", "expert-no-touch"];
 

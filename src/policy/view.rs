@@ -9,10 +9,8 @@ use std::path::Path;
 use anyhow::{Context, Result, bail};
 use rerun::RecordingStream;
 
-use sim::arm::PandaArm;
 use sim::task::TaskKind;
 
-use super::ExpertPolicy;
 use super::rollout::{Harness, StepView, run_episode};
 use crate::assets::AssetPaths;
 use crate::experiment::Experiment;
@@ -49,17 +47,10 @@ pub fn view_demo(rec: &RecordingStream, dir: &Path, id: u64, assets: &AssetPaths
     let recorded = demos.episode(k)?;
     let exp = Experiment::from_text(&m.config, &dir.join("demos.json"))?;
     let task = TaskKind::parse(&m.task)?;
-    let tactile = match m.policy.as_str() {
-        "expert" => true,
-        "expert-no-touch" => false,
-        other => bail!(
-            "{}: demonstrations by \"{other}\", not a scripted expert",
-            dir.display()
-        ),
-    };
-    let arm = PandaArm::load(&assets.dir.join("franka_panda.urdf"), &assets.gripper())?;
+    let mut policy = super::policy_by_name(&m.policy)
+        .with_context(|| format!("{}: its policy", dir.join("demos.json").display()))?;
+    let (arm, sensors) = super::load_assets(assets)?;
     let tasks = exp.tasks.clone().unwrap_or_default();
-    let sensors = crate::sensors::SensorSet::load(&assets.sensors())?;
     let cameras = exp.demos.clone().unwrap_or_default().cameras;
     let h = Harness {
         arm: &arm,
@@ -71,7 +62,6 @@ pub fn view_demo(rec: &RecordingStream, dir: &Path, id: u64, assets: &AssetPaths
         cameras: Some(&cameras),
     };
     let daimon = sensors.daimon.params().clone();
-    let mut policy = ExpertPolicy::new(tactile);
     let mut log = |ep: &sim::task::Episode, s: &StepView| -> Result<()> {
         let step = s.step as usize;
         let want = recorded
@@ -86,7 +76,7 @@ pub fn view_demo(rec: &RecordingStream, dir: &Path, id: u64, assets: &AssetPaths
         }
         super::record::log_step(rec, "demo", ep, s, &daimon)
     };
-    let o = run_episode(&h, &mut policy, id, false, Some(&mut log))?;
+    let o = run_episode(&h, policy.as_mut(), id, false, Some(&mut log))?;
     if o.steps as usize != recorded.steps {
         bail!(
             "{}: episode {id} does not replay: {} steps, {} recorded",

@@ -208,21 +208,7 @@ impl ArmSim {
         let steps_per_control = cfg.steps_per_control();
         let dt = 1.0 / (CONTROL_HZ * steps_per_control as f64);
         let phys = &cfg.physics;
-        let mut world = PhysicsWorld::new();
-        world.gravity = Vector::new(0.0, 0.0, -phys.gravity as f32);
-        let p = &mut world.integration_parameters;
-        p.dt = dt as f32;
-        p.num_solver_iterations = phys.substeps;
-        p.length_unit = phys.length_unit as f32;
-        p.normalized_max_corrective_velocity =
-            (phys.max_corrective_velocity / phys.length_unit) as f32;
-        // Stale recycled contacts misreport geometry (docs/crate-notes.md, rapier).
-        p.contact_recycling = false;
-        p.contact_softness = SpringCoefficients::new(
-            phys.contact_frequency as f32,
-            phys.contact_damping_ratio as f32,
-        );
-        p.static_contact_softness = p.contact_softness;
+        let mut world = phys.world(dt);
 
         let model = arm.model();
         let qs = arm.joint_positions(start);
@@ -234,22 +220,7 @@ impl ArmSim {
                 // The mount: fixed in the world, the multibody's root.
                 RigidBodyBuilder::fixed().pose(pose)
             } else {
-                let i = desc.inertia.map(|v| v as f32);
-                let mprops = MassProperties::with_inertia_matrix(
-                    Vector::new(desc.com.x as f32, desc.com.y as f32, desc.com.z as f32),
-                    desc.mass as f32,
-                    Matrix::from_cols_array(&[
-                        i[(0, 0)],
-                        i[(1, 0)],
-                        i[(2, 0)],
-                        i[(0, 1)],
-                        i[(1, 1)],
-                        i[(2, 1)],
-                        i[(0, 2)],
-                        i[(1, 2)],
-                        i[(2, 2)],
-                    ]),
-                );
+                let mprops = crate::gripper::mass_properties(desc);
                 RigidBodyBuilder::dynamic()
                     .pose(pose)
                     .additional_mass_properties(mprops)

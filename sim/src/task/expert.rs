@@ -526,10 +526,10 @@ fn nearest(a: f64, period: f64, reference: f64) -> f64 {
 fn lift_force(ep: &mut Episode) -> f64 {
     let mut f = 0.0;
     for side in Side::BOTH {
-        let t = ep.world_mut().touch(side);
-        let im = Imprint::of(&t.contact);
+        // The pad's tangential force as the imprint reports it (zero without touch), read
+        // without mapping the imprint: this runs every control step of an insertion or a wipe.
+        let [fx, fy] = ep.world_mut().touch(side).contact.tangential_force;
         let pad = ep.world().arm().pad_pose(side);
-        let [fx, fy] = im.tangential_force;
         f += (pad.rotation * Vector3::new(fx, fy, 0.0)).z;
     }
     f

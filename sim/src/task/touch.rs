@@ -53,9 +53,7 @@ impl Imprint {
         if contact.normal_force <= 0.0 {
             return none;
         }
-        let inv = contact.pose.inverse();
-        let nx = (2.0 * PAD_HALF[0] / STEP).round() as i32;
-        let ny = (2.0 * PAD_HALF[1] / STEP).round() as i32;
+        let mask = Mask::of(contact);
         let (mut n, mut sx, mut sy, mut sxx, mut syy, mut sxy) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
         let mut b = [
             f64::INFINITY,
@@ -63,12 +61,10 @@ impl Imprint {
             f64::INFINITY,
             f64::NEG_INFINITY,
         ];
-        for i in 0..nx {
-            let x = -PAD_HALF[0] + (i as f64 + 0.5) * STEP;
-            for j in 0..ny {
-                let y = -PAD_HALF[1] + (j as f64 + 0.5) * STEP;
-                let p = inv * nalgebra::Point3::new(x, y, IMPRINT_DEPTH);
-                if inside(&contact.shape, &p.coords) {
+        for i in 0..mask.nx {
+            for j in 0..mask.ny {
+                if mask.at(i, j) {
+                    let [x, y] = Mask::centre(i, j);
                     n += 1.0;
                     sx += x;
                     sy += y;
@@ -90,14 +86,7 @@ impl Imprint {
         let (vxx, vyy, vxy) = (sxx / n - cx * cx, syy / n - cy * cy, sxy / n - cx * cy);
         // The principal axis of the second moments; undefined when they are isotropic.
         let aniso = ((vxx - vyy).powi(2) + 4.0 * vxy * vxy).sqrt();
-        let angle = (aniso > 0.05 * (vxx + vyy)).then(|| {
-            let a = 0.5 * (2.0 * vxy).atan2(vxx - vyy);
-            if a <= -std::f64::consts::FRAC_PI_2 {
-                a + std::f64::consts::PI
-            } else {
-                a
-            }
-        });
+        let angle = (aniso > 0.05 * (vxx + vyy)).then(|| fold(0.5 * (2.0 * vxy).atan2(vxx - vyy)));
         Self {
             normal_force: contact.normal_force,
             tangential_force: contact.tangential_force,
@@ -110,8 +99,8 @@ impl Imprint {
 }
 
 /// The orientation of the imprint's edges (rad, from pad x, in (-pi/2, pi/2]): from the
-/// structure tensor of the imprint's mask (the summed outer products of its central-difference
-/// Sobel gradients) over the grid's interior, so the pad's own border, where the imprint is
+/// structure tensor of the imprint's mask (the summed outer products of its Sobel
+/// gradients) over the grid's interior, so the pad's own border, where the imprint is
 /// clipped, contributes no edge. It is what an edge detector on a tactile image gives for an
 /// object that crosses the pad (a bar held near its end, whose long edges run across it),
 /// unbiased by the pad's rectangle where the principal axis of a clipped strip is not.
@@ -121,19 +110,9 @@ pub fn edge_angle(contact: &Contact, near: Option<(f64, f64)>) -> Option<f64> {
     if contact.normal_force <= 0.0 {
         return None;
     }
-    let inv = contact.pose.inverse();
-    let nx = (2.0 * PAD_HALF[0] / STEP).round() as usize;
-    let ny = (2.0 * PAD_HALF[1] / STEP).round() as usize;
-    let mask: Vec<f64> = (0..nx * ny)
-        .map(|k| {
-            let (i, j) = (k / ny, k % ny);
-            let x = -PAD_HALF[0] + (i as f64 + 0.5) * STEP;
-            let y = -PAD_HALF[1] + (j as f64 + 0.5) * STEP;
-            let p = inv * nalgebra::Point3::new(x, y, IMPRINT_DEPTH);
-            f64::from(u8::from(inside(&contact.shape, &p.coords)))
-        })
-        .collect();
-    let m = |i: usize, j: usize| mask[i * ny + j];
+    let mask = Mask::of(contact);
+    let m = |i: usize, j: usize| f64::from(u8::from(mask.at(i, j)));
+    let (nx, ny) = (mask.nx, mask.ny);
     let (mut jxx, mut jyy, mut jxy) = (0.0, 0.0, 0.0);
     for i in 1..nx - 1 {
         for j in 1..ny - 1 {
@@ -165,6 +144,42 @@ pub fn edge_angle(contact: &Contact, near: Option<(f64, f64)>) -> Option<f64> {
     // The dominant gradient is normal to the edges.
     let normal = 0.5 * (2.0 * jxy).atan2(jxx - jyy);
     Some(fold(normal + std::f64::consts::FRAC_PI_2))
+}
+
+/// Which cells of the pad's grid the object imprints: cell `(i, j)` (column along pad x,
+/// row along pad y) where the object's shape comes within [`IMPRINT_DEPTH`] of the surface.
+struct Mask {
+    nx: usize,
+    ny: usize,
+    cells: Vec<bool>,
+}
+
+impl Mask {
+    fn of(contact: &Contact) -> Self {
+        let inv = contact.pose.inverse();
+        let nx = (2.0 * PAD_HALF[0] / STEP).round() as usize;
+        let ny = (2.0 * PAD_HALF[1] / STEP).round() as usize;
+        let cells = (0..nx * ny)
+            .map(|k| {
+                let [x, y] = Self::centre(k / ny, k % ny);
+                let p = inv * nalgebra::Point3::new(x, y, IMPRINT_DEPTH);
+                inside(&contact.shape, &p.coords)
+            })
+            .collect();
+        Self { nx, ny, cells }
+    }
+
+    /// The centre of cell `(i, j)` (m, pad frame).
+    fn centre(i: usize, j: usize) -> [f64; 2] {
+        [
+            -PAD_HALF[0] + (i as f64 + 0.5) * STEP,
+            -PAD_HALF[1] + (j as f64 + 0.5) * STEP,
+        ]
+    }
+
+    fn at(&self, i: usize, j: usize) -> bool {
+        self.cells[i * self.ny + j]
+    }
 }
 
 /// An orientation (rad) folded into (-pi/2, pi/2].
