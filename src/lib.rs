@@ -21,6 +21,7 @@ pub mod eval;
 pub mod experiment;
 pub mod figures;
 pub mod grasp;
+pub mod imitation;
 pub mod policy;
 pub mod probe;
 pub mod record;

@@ -116,6 +116,15 @@ enum Command {
     /// action, both camera images and one sensor's tactile channels; meta/info.json,
     /// stats.json, tasks and episodes), so LeRobot's own policies can train on them.
     ExportLerobot(cli::tasks::ExportLerobotArgs),
+    /// Export a finished run's three encoders for PyTorch: DIR/<sensor>.safetensors in
+    /// PyTorch's naming and layout (load_state_dict(strict=True) into the modules of
+    /// python/tactx_torch.py), DIR/<sensor>.json with the architecture, the input
+    /// normalization and the source, and DIR/manifest.json (docs/export-torch.md).
+    ExportTorch(cli::export::ExportTorchArgs),
+    /// ACT policies (the paper's Section 4.4): `tactx policy train` on demonstrations seen
+    /// through one sensor, `tactx policy eval` in closed loop with any sensor.
+    #[command(subcommand)]
+    Policy(cli::policy::PolicyCommand),
     /// Run a policy in closed loop on a task and score it: success per episode and a summary
     /// table. Rollout episodes never share a scene with demonstrations.
     Rollout(cli::tasks::RolloutArgs),
@@ -138,6 +147,8 @@ fn main() -> ExitCode {
         Command::Demos(args) => cli::tasks::demos(args),
         Command::Rollout(args) => cli::tasks::rollout(args),
         Command::ExportLerobot(args) => cli::tasks::export_lerobot(args),
+        Command::Policy(cmd) => cli::policy::run(cmd),
+        Command::ExportTorch(args) => cli::export::export_torch(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -195,6 +195,11 @@ fn training_lowers_the_losses_and_aligns_pairs_beyond_an_untrained_model() {
     for kind in SensorKind::ALL {
         let enc = DeployedEncoder::load(&rd.encoder(kind), kind, &device).unwrap();
         assert_eq!(enc.kind, kind);
+        // The three encoders name one latent space: the run's.
+        let run_json = std::fs::read(rd.run_json()).unwrap();
+        let space = tactx::train::checkpoint::latent_space_id(&run_json);
+        assert_eq!(space.len(), 16);
+        assert_eq!(enc.latent_space.as_deref(), Some(space.as_str()));
         let pair = data
             .pairs
             .iter()
@@ -235,7 +240,7 @@ fn training_lowers_the_losses_and_aligns_pairs_beyond_an_untrained_model() {
     let e = tactx::train::checkpoint::load_model(&rd.model(), Some(&other), &device).unwrap_err();
     assert!(format!("{e:#}").contains("another architecture"), "{e:#}");
     let forged = tmp.path().join("forged.safetensors");
-    tactx::train::checkpoint::save_encoder(&trained, SensorKind::Daimon, &other, &norm, &forged)
+    tactx::train::checkpoint::save_encoder(&trained, SensorKind::Daimon, &other, &norm, "forged", &forged)
         .unwrap();
     let e = DeployedEncoder::load(&forged, SensorKind::Daimon, &device).unwrap_err();
     assert!(

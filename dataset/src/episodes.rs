@@ -30,7 +30,7 @@ use serde::{Deserialize, Serialize};
 use sensor_models::{Observation, SensorKind};
 
 use crate::DatasetError;
-use crate::shard::{Column, f32_bytes, observation_columns, serialize_columns};
+use crate::shard::{Column, Columns, SIDES, f32_bytes, observation_columns, serialize_columns};
 
 /// `demos.json`'s `format`.
 pub const DEMOS_FORMAT: &str = "tactx-demos/1";
@@ -354,64 +354,46 @@ impl Demos {
         })
     }
 
-    /// Reads episode `k` of the manifest: its state, action and time columns (checked) and
-    /// the raw bytes of every tensor.
+    /// Maps episode `k` of the manifest and checks it: of its size, written by this preset,
+    /// with every column the format promises for the manifest's sensors and cameras.
     pub fn episode(&self, k: usize) -> Result<EpisodeFile, DatasetError> {
         let e = &self.manifest.episodes[k];
         let path = self.dir.join(&e.file);
         let bad = |what: String| DatasetError::shard(path.clone(), what);
-        let file = std::fs::File::open(&path).map_err(|err| bad(format!("cannot read: {err}")))?;
-        // SAFETY: the file is only read; writers replace files by rename, never in place.
-        let bytes = unsafe { memmap2::Mmap::map(&file) }
-            .map_err(|err| bad(format!("cannot map: {err}")))?;
-        if bytes.len() as u64 != e.bytes {
-            return Err(bad(format!(
-                "is {} bytes, the manifest says {}: truncated or replaced",
-                bytes.len(),
-                e.bytes
-            )));
-        }
-        let (_, meta) = safetensors::SafeTensors::read_metadata(&bytes)
-            .map_err(|err| bad(format!("not a safetensors file: {err}")))?;
-        let sha = meta
-            .metadata()
-            .as_ref()
-            .and_then(|m| m.get("config_sha256"));
-        if sha.map(String::as_str) != Some(self.manifest.config_sha256.as_str()) {
+        let columns = Columns::open(&path, e.bytes)?;
+        if columns.config_sha256() != Some(self.manifest.config_sha256.as_str()) {
             return Err(bad("was written by another preset".into()));
         }
-        let st = safetensors::SafeTensors::deserialize(&bytes)
-            .map_err(|err| bad(format!("not a safetensors file: {err}")))?;
         let n = e.steps;
-        let f32s = |name: &str, width: usize| -> Result<Vec<f32>, DatasetError> {
-            let t = st
-                .tensor(name)
-                .map_err(|_| bad(format!("has no tensor \"{name}\"")))?;
-            if t.dtype() != Dtype::F32 || t.shape() != [n, width] {
-                return Err(bad(format!(
-                    "{name}: {:?} {:?}, expected F32 [{n}, {width}]",
-                    t.dtype(),
-                    t.shape()
-                )));
+        columns.expect("time", Dtype::F64, &[n])?;
+        columns.expect("state", Dtype::F32, &[n, PADDED])?;
+        columns.expect("action", Dtype::F32, &[n, PADDED])?;
+        columns.expect("normal_force", Dtype::F64, &[n, 2])?;
+        columns.expect("contact", Dtype::U8, &[n, 2])?;
+        for &kind in &self.manifest.sensors {
+            for side in SIDES {
+                columns.expect_observations(side, kind, n)?;
             }
-            Ok(t.data()
-                .chunks_exact(4)
-                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-                .collect())
-        };
-        let state = f32s("state", PADDED)?;
-        let action = f32s("action", PADDED)?;
+        }
+        for c in &self.manifest.cameras {
+            columns.expect(
+                &format!("images.{}", c.name),
+                Dtype::U8,
+                &[n, c.height as usize, c.width as usize, 3],
+            )?;
+        }
         Ok(EpisodeFile {
             steps: n,
-            state,
-            action,
+            state: columns.f32s("state", 0, n * PADDED),
+            action: columns.f32s("action", 0, n * PADDED),
             success: e.success,
+            columns,
         })
     }
 }
 
-/// One episode's state and action, read back.
-#[derive(Debug, Clone)]
+/// One episode, read back: its state and action in memory, every other column mapped.
+#[derive(Debug)]
 pub struct EpisodeFile {
     /// Control steps.
     pub steps: usize,
@@ -421,4 +403,38 @@ pub struct EpisodeFile {
     pub action: Vec<f32>,
     /// Whether the episode succeeded.
     pub success: bool,
+    columns: Columns,
+}
+
+impl EpisodeFile {
+    /// The `kind` observation of finger `side` (0 left, 1 right) at `step`. The kind must be
+    /// one of the manifest's sensors (checked when the episode was opened).
+    pub fn observation(&self, kind: SensorKind, side: usize, step: usize) -> Observation {
+        self.columns.observation(SIDES[side], kind, step)
+    }
+
+    /// Camera `name`'s RGB frame at `step` (height x width x 3 bytes), if it was recorded.
+    pub fn image(&self, name: &str, step: usize) -> Option<&[u8]> {
+        let shape = self.columns.shape(&format!("images.{name}"))?;
+        let size = shape[1] * shape[2] * 3;
+        Some(&self.columns.bytes(&format!("images.{name}"))[step * size..(step + 1) * size])
+    }
+
+    /// Whether the left and right pads were touched, per step (the `contact` column).
+    pub fn contact(&self) -> Vec<[bool; 2]> {
+        self.columns
+            .bytes("contact")
+            .chunks_exact(2)
+            .map(|c| [c[0] != 0, c[1] != 0])
+            .collect()
+    }
+
+    /// Left and right pad normal force (N), per step.
+    pub fn normal_force(&self) -> Vec<[f64; 2]> {
+        self.columns
+            .f64s("normal_force")
+            .chunks_exact(2)
+            .map(|c| [c[0], c[1]])
+            .collect()
+    }
 }

@@ -37,7 +37,8 @@ pub struct ShardData {
     pub config_sha256: String,
 }
 
-const SIDES: [&str; 2] = ["left", "right"];
+/// The fingers' column prefixes, left then right.
+pub const SIDES: [&str; 2] = ["left", "right"];
 
 fn f64_bytes<'a>(v: impl IntoIterator<Item = &'a f64>) -> Vec<u8> {
     v.into_iter().flat_map(|x| x.to_le_bytes()).collect()
@@ -195,26 +196,21 @@ pub fn write_shard(path: &Path, d: &ShardData) -> Result<u64, DatasetError> {
     Ok(bytes.len() as u64)
 }
 
-/// A memory-mapped shard.
+/// A memory-mapped safetensors file of named columns: the index of its tensors, typed
+/// checks, and the decoding of a finger's observations. [`Shard`] and the demonstrations'
+/// episode files read through it.
 #[derive(Debug)]
-pub struct Shard {
+pub struct Columns {
     path: PathBuf,
     map: memmap2::Mmap,
     /// name -> (dtype, shape, byte range in the map)
     index: HashMap<String, (Dtype, Vec<usize>, std::ops::Range<usize>)>,
-    frames: usize,
-    sensors: [SensorKind; 2],
     config_sha256: Option<String>,
 }
 
-impl Shard {
-    /// Maps `path`, which the manifest says holds `frames` frames of `sensors` in `bytes` bytes.
-    pub fn open(
-        path: &Path,
-        frames: usize,
-        sensors: [SensorKind; 2],
-        bytes: u64,
-    ) -> Result<Self, DatasetError> {
+impl Columns {
+    /// Maps `path`, which its manifest says holds `bytes` bytes.
+    pub fn open(path: &Path, bytes: u64) -> Result<Self, DatasetError> {
         let bad = |what: String| DatasetError::shard(path.to_path_buf(), what);
         let file = std::fs::File::open(path).map_err(|e| bad(format!("cannot open: {e}")))?;
         let len = file
@@ -251,19 +247,26 @@ impl Shard {
                 ),
             );
         }
-        let shard = Self {
+        Ok(Self {
             path: path.to_path_buf(),
             map,
             index,
-            frames,
-            sensors,
             config_sha256,
-        };
-        shard.check()?;
-        Ok(shard)
+        })
     }
 
-    fn expect(&self, name: &str, dtype: Dtype, shape: &[usize]) -> Result<(), DatasetError> {
+    /// The file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// SHA-256 of the preset that wrote the file (its metadata).
+    pub fn config_sha256(&self) -> Option<&str> {
+        self.config_sha256.as_deref()
+    }
+
+    /// Checks that tensor `name` exists with `dtype` and `shape`.
+    pub fn expect(&self, name: &str, dtype: Dtype, shape: &[usize]) -> Result<(), DatasetError> {
         match self.index.get(name) {
             Some((d, s, _)) if *d == dtype && s == shape => Ok(()),
             Some((d, s, _)) => Err(DatasetError::shard(
@@ -277,80 +280,61 @@ impl Shard {
         }
     }
 
-    fn check(&self) -> Result<(), DatasetError> {
-        let n = self.frames;
-        self.expect("time", Dtype::F64, &[n])?;
-        self.expect("opening", Dtype::F64, &[n])?;
-        self.expect("grasp_force", Dtype::F64, &[n])?;
-        self.expect("contact", Dtype::U8, &[n])?;
-        self.expect("normal_force", Dtype::F64, &[n, 2])?;
-        self.expect("indentor_pose", Dtype::F64, &[n, 7])?;
-        self.expect("pad_poses", Dtype::F64, &[n, 2, 7])?;
-        for (side, kind) in SIDES.iter().zip(self.sensors) {
-            match kind {
-                SensorKind::Daimon => {
-                    self.expect(
-                        &format!("{side}.daimon.image"),
-                        Dtype::I8,
-                        &[n, DAIMON_SIZE, DAIMON_SIZE, 3],
-                    )?;
-                    self.expect(&format!("{side}.daimon.scale"), Dtype::F32, &[n, 3])?;
-                }
-                SensorKind::EFlesh => self.expect(
-                    &format!("{side}.eflesh.field"),
-                    Dtype::F32,
-                    &[n, EFLESH_CHANNELS],
-                )?,
-                SensorKind::FlexiTac => {
-                    self.expect(
-                        &format!("{side}.flexitac.pressure"),
-                        Dtype::F32,
-                        &[n, FLEXITAC_ROWS, FLEXITAC_COLS],
-                    )?;
-                    self.expect(
-                        &format!("{side}.flexitac.raw"),
-                        Dtype::U8,
-                        &[n, FLEXITAC_ROWS, FLEXITAC_COLS],
-                    )?;
-                }
-            }
-        }
-        Ok(())
+    /// The shape of tensor `name`, if present.
+    pub fn shape(&self, name: &str) -> Option<&[usize]> {
+        self.index.get(name).map(|(_, s, _)| s.as_slice())
     }
 
-    fn bytes(&self, name: &str) -> &[u8] {
+    /// Checks the columns of `n` frames of a `kind` finger named `side` (`left`, `right`).
+    pub fn expect_observations(
+        &self,
+        side: &str,
+        kind: SensorKind,
+        n: usize,
+    ) -> Result<(), DatasetError> {
+        match kind {
+            SensorKind::Daimon => {
+                self.expect(
+                    &format!("{side}.daimon.image"),
+                    Dtype::I8,
+                    &[n, DAIMON_SIZE, DAIMON_SIZE, 3],
+                )?;
+                self.expect(&format!("{side}.daimon.scale"), Dtype::F32, &[n, 3])
+            }
+            SensorKind::EFlesh => self.expect(
+                &format!("{side}.eflesh.field"),
+                Dtype::F32,
+                &[n, EFLESH_CHANNELS],
+            ),
+            SensorKind::FlexiTac => {
+                self.expect(
+                    &format!("{side}.flexitac.pressure"),
+                    Dtype::F32,
+                    &[n, FLEXITAC_ROWS, FLEXITAC_COLS],
+                )?;
+                self.expect(
+                    &format!("{side}.flexitac.raw"),
+                    Dtype::U8,
+                    &[n, FLEXITAC_ROWS, FLEXITAC_COLS],
+                )
+            }
+        }
+    }
+
+    /// The raw bytes of tensor `name` (checked present by the caller).
+    pub fn bytes(&self, name: &str) -> &[u8] {
         &self.map[self.index[name].2.clone()]
     }
 
-    fn f32s(&self, name: &str, from: usize, count: usize) -> Vec<f32> {
+    /// `count` float32 values of tensor `name` from element `from`.
+    pub fn f32s(&self, name: &str, from: usize, count: usize) -> Vec<f32> {
         self.bytes(name)[4 * from..4 * (from + count)]
             .chunks_exact(4)
             .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
             .collect()
     }
 
-    /// SHA-256 of the preset that produced the shard (its metadata).
-    pub fn config_sha256(&self) -> Option<&str> {
-        self.config_sha256.as_deref()
-    }
-
-    /// Frames in the shard.
-    pub fn frames(&self) -> usize {
-        self.frames
-    }
-
-    /// Contact-gate labels.
-    pub fn contact(&self) -> Vec<bool> {
-        self.bytes("contact").iter().map(|&b| b != 0).collect()
-    }
-
-    /// Timestamps (s).
-    pub fn time(&self) -> Vec<f64> {
-        self.f64s("time")
-    }
-
-    /// A float64 tensor, flattened (`time`, `opening`, `grasp_force`, `normal_force`,
-    /// `indentor_pose`, `pad_poses`).
+    /// A float64 tensor, flattened.
     pub fn f64s(&self, name: &str) -> Vec<f64> {
         self.bytes(name)
             .chunks_exact(8)
@@ -358,10 +342,11 @@ impl Shard {
             .collect()
     }
 
-    /// The observation of finger `side` (0 left, 1 right) at `frame`, as recorded.
-    pub fn observation(&self, side: usize, frame: usize) -> Observation {
-        let s = SIDES[side];
-        match self.sensors[side] {
+    /// The observation of the `kind` finger named `side` at `frame`, as recorded (its
+    /// columns checked by [`Self::expect_observations`]).
+    pub fn observation(&self, side: &str, kind: SensorKind, frame: usize) -> Observation {
+        let s = side;
+        match kind {
             SensorKind::Daimon => {
                 let q: Vec<i8> = self.bytes(&format!("{s}.daimon.image"))
                     [frame * DAIMON_VALUES..(frame + 1) * DAIMON_VALUES]
@@ -391,3 +376,78 @@ impl Shard {
         }
     }
 }
+
+/// A memory-mapped shard.
+#[derive(Debug)]
+pub struct Shard {
+    columns: Columns,
+    frames: usize,
+    sensors: [SensorKind; 2],
+}
+
+impl Shard {
+    /// Maps `path`, which the manifest says holds `frames` frames of `sensors` in `bytes` bytes.
+    pub fn open(
+        path: &Path,
+        frames: usize,
+        sensors: [SensorKind; 2],
+        bytes: u64,
+    ) -> Result<Self, DatasetError> {
+        let shard = Self {
+            columns: Columns::open(path, bytes)?,
+            frames,
+            sensors,
+        };
+        shard.check()?;
+        Ok(shard)
+    }
+
+    fn check(&self) -> Result<(), DatasetError> {
+        let n = self.frames;
+        let c = &self.columns;
+        c.expect("time", Dtype::F64, &[n])?;
+        c.expect("opening", Dtype::F64, &[n])?;
+        c.expect("grasp_force", Dtype::F64, &[n])?;
+        c.expect("contact", Dtype::U8, &[n])?;
+        c.expect("normal_force", Dtype::F64, &[n, 2])?;
+        c.expect("indentor_pose", Dtype::F64, &[n, 7])?;
+        c.expect("pad_poses", Dtype::F64, &[n, 2, 7])?;
+        for (side, kind) in SIDES.iter().zip(self.sensors) {
+            c.expect_observations(side, kind, n)?;
+        }
+        Ok(())
+    }
+
+    /// SHA-256 of the preset that produced the shard (its metadata).
+    pub fn config_sha256(&self) -> Option<&str> {
+        self.columns.config_sha256()
+    }
+
+    /// Frames in the shard.
+    pub fn frames(&self) -> usize {
+        self.frames
+    }
+
+    /// Contact-gate labels.
+    pub fn contact(&self) -> Vec<bool> {
+        self.columns.bytes("contact").iter().map(|&b| b != 0).collect()
+    }
+
+    /// Timestamps (s).
+    pub fn time(&self) -> Vec<f64> {
+        self.f64s("time")
+    }
+
+    /// A float64 tensor, flattened (`time`, `opening`, `grasp_force`, `normal_force`,
+    /// `indentor_pose`, `pad_poses`).
+    pub fn f64s(&self, name: &str) -> Vec<f64> {
+        self.columns.f64s(name)
+    }
+
+    /// The observation of finger `side` (0 left, 1 right) at `frame`, as recorded.
+    pub fn observation(&self, side: usize, frame: usize) -> Observation {
+        self.columns
+            .observation(SIDES[side], self.sensors[side], frame)
+    }
+}
+

@@ -4,7 +4,9 @@
 
 pub mod data;
 pub mod devices;
+pub mod export;
 pub mod learn;
+pub mod policy;
 pub mod probe;
 pub mod tasks;
 

@@ -11,12 +11,14 @@ use sim::ProtocolConfig;
 
 pub mod dataset;
 pub mod evaluate;
+pub mod policy;
 pub mod reproduce;
 pub mod tasks;
 pub mod train;
 
 pub use dataset::DatasetConfig;
 pub use evaluate::EvalConfig;
+pub use policy::PolicyConfig;
 pub use reproduce::ReproduceConfig;
 pub use tasks::DemosConfig;
 pub use train::TrainConfig;
@@ -52,6 +54,10 @@ pub struct Experiment {
     /// The scripted demonstrations (`tactx demos`); defaults when absent.
     #[serde(default)]
     pub demos: Option<DemosConfig>,
+    /// ACT policies on the demonstrations (`tactx policy`) and the transfer study; defaults
+    /// when absent.
+    #[serde(default)]
+    pub policy: Option<PolicyConfig>,
 }
 
 /// What every stage that simulates grasps takes from a preset: the seed of every draw and
@@ -132,6 +138,10 @@ impl Experiment {
         if let Some(d) = &exp.demos {
             d.validate()
                 .with_context(|| format!("{}: [demos]", path.display()))?;
+        }
+        if let Some(p) = &exp.policy {
+            p.validate()
+                .with_context(|| format!("{}: [policy]", path.display()))?;
         }
         if let Some(e) = &exp.evaluate {
             e.validate()

@@ -19,7 +19,12 @@ pub const MODEL_FORMAT: &str = "tactx-model/1";
 /// `tactx.format` of a one-sensor encoder file.
 pub const ENCODER_FORMAT: &str = "tactx-encoder/1";
 
-fn save<M: ModuleSnapshot>(module: &M, path: &Path, metadata: &[(&str, String)]) -> Result<()> {
+/// Writes `module` to `path` (atomically, readable by all) with `metadata` in the header.
+pub(crate) fn save<M: ModuleSnapshot>(
+    module: &M,
+    path: &Path,
+    metadata: &[(&str, String)],
+) -> Result<()> {
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("{}: cannot create", dir.display()))?;
@@ -55,17 +60,22 @@ pub fn read_metadata(path: &Path) -> Result<HashMap<String, String>> {
     Ok(header.metadata().clone().unwrap_or_default())
 }
 
-fn field<'a>(meta: &'a HashMap<String, String>, path: &Path, key: &str) -> Result<&'a str> {
+/// Metadata field `key`; its absence is an error naming the file.
+pub(crate) fn field<'a>(
+    meta: &'a HashMap<String, String>,
+    path: &Path,
+    key: &str,
+) -> Result<&'a str> {
     meta.get(key).map(String::as_str).with_context(|| {
         format!(
-            "{}: metadata has no `{key}`: not a file written by `tactx train`",
+            "{}: metadata has no `{key}`: not a file written by tactx",
             path.display()
         )
     })
 }
 
 /// Checks the file's `tactx.format` is `want` (`what` names it in the message).
-fn expect_format(
+pub(crate) fn expect_format(
     meta: &HashMap<String, String>,
     path: &Path,
     want: &str,
@@ -90,7 +100,8 @@ fn model_config(meta: &HashMap<String, String>, path: &Path) -> Result<ModelConf
     })
 }
 
-fn load<M: ModuleSnapshot>(module: &mut M, path: &Path) -> Result<()> {
+/// Loads `path` into `module`; a file of another architecture is one clear error.
+pub(crate) fn load<M: ModuleSnapshot>(module: &mut M, path: &Path) -> Result<()> {
     let mut store = SafetensorsStore::from_file(path);
     let result = module.load_from(&mut store).map_err(|e| {
         let text = e.to_string();
@@ -161,13 +172,16 @@ pub fn load_model(
     Ok((model, config))
 }
 
-/// Writes one sensor's encoder with its architecture and input normalization: everything
-/// deployment needs to turn that sensor's observations into latents.
+/// Writes one sensor's encoder with its architecture, input normalization and the identity
+/// of the latent space it maps into (`latent_space`, shared by the three encoders of one
+/// run, see [`latent_space_id`]): everything deployment needs to turn that sensor's
+/// observations into latents, and to tell them from another run's.
 pub fn save_encoder(
     model: &TactxModel,
     kind: SensorKind,
     config: &ModelConfig,
     norm: &Normalization,
+    latent_space: &str,
     path: &Path,
 ) -> Result<()> {
     save(
@@ -178,8 +192,21 @@ pub fn save_encoder(
             ("tactx.sensor", kind.name().to_string()),
             ("tactx.model", serde_json::to_string(config)?),
             ("tactx.normalization", serde_json::to_string(norm)?),
+            ("tactx.latent_space", latent_space.to_string()),
         ],
     )
+}
+
+/// The identity of a training run's latent space: the first 16 hex digits of the SHA-256 of
+/// `run_json` (the training config, its seed, the dataset's preset hash and the backend), so
+/// two runs share it only if they trained the same model on the same data.
+pub fn latent_space_id(run_json: &[u8]) -> String {
+    use sha2::{Digest, Sha256};
+    Sha256::digest(run_json)
+        .iter()
+        .take(8)
+        .map(|b| format!("{b:02x}"))
+        .collect()
 }
 
 /// One sensor's trained encoder, loaded on its own.
@@ -193,6 +220,9 @@ pub struct DeployedEncoder {
     pub norm: Normalization,
     /// The network, in inference mode.
     pub encoder: SensorEncoder,
+    /// The latent space it maps into ([`latent_space_id`]); `None` for a file written before
+    /// encoders carried it, or for one held in memory only.
+    pub latent_space: Option<String>,
     device: Device,
 }
 
@@ -220,6 +250,7 @@ impl DeployedEncoder {
             config,
             norm,
             encoder: encoder.valid(),
+            latent_space: meta.get("tactx.latent_space").cloned(),
             device: device.clone(),
         })
     }
@@ -238,6 +269,7 @@ impl DeployedEncoder {
             config,
             norm,
             encoder,
+            latent_space: None,
             device: device.clone(),
         }
     }
@@ -352,7 +384,7 @@ pub(crate) mod tests {
         device.seed(5);
         let model = cfg.init(&device);
         let path = dir.path().join("eflesh.safetensors");
-        save_encoder(&model, SensorKind::EFlesh, &cfg, &norm(), &path).unwrap();
+        save_encoder(&model, SensorKind::EFlesh, &cfg, &norm(), "0123", &path).unwrap();
         let enc = DeployedEncoder::load(&path, SensorKind::EFlesh, &device).unwrap();
         assert_eq!(enc.norm, norm());
         let obs = [eflesh(0), eflesh(1), eflesh(2)];

@@ -14,6 +14,7 @@ pub mod checkpoint;
 pub mod data;
 pub mod diagnose;
 pub mod encode;
+pub mod export_torch;
 pub mod loss;
 pub mod model;
 pub mod progress;
@@ -25,6 +26,20 @@ use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 
 pub use crate::config::train::TrainConfig;
+
+/// burn's CPU backend draws every random initialization and dropout mask from one
+/// process-wide generator. A stage that reseeds it and then draws holds this lock across
+/// both ([`seeded`]), so trainings running at once in one process (the test harness's
+/// threads) stay reproducible.
+static DEVICE_RNG: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+/// Runs `f` with `device`'s generator reseeded with `seed`, no other seeded draw of this
+/// process in between.
+pub fn seeded<T>(device: &burn::tensor::Device, seed: u64, f: impl FnOnce() -> T) -> T {
+    let _guard = DEVICE_RNG.lock().unwrap_or_else(|e| e.into_inner());
+    device.seed(seed);
+    f()
+}
 
 /// The burn backend that runs the model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]

@@ -419,7 +419,10 @@ fn save_checkpoint(
 ) -> Result<()> {
     let dir = checkpoint_dir(run, epochs_done);
     std::fs::create_dir_all(&dir).with_context(|| format!("{}: cannot create", dir.display()))?;
-    checkpoint::save_model(model, &cfg.model, &dir.join("model.safetensors"))?;
+    // `valid()` folds the batch norms' last running-statistics update into their stored
+    // value (burn keeps it pending until the next update), so the checkpoint holds the
+    // statistics the in-memory model continues from.
+    checkpoint::save_model(&model.valid(), &cfg.model, &dir.join("model.safetensors"))?;
     let opt = dir.join("optimizer.bpk");
     optim
         .save(&opt)
@@ -447,8 +450,7 @@ pub struct TrainSummary {
 /// An untrained model of the config's architecture and seed, its parameters initialized
 /// from the seed.
 pub fn initial_model(cfg: &TrainConfig, seed: u64, device: &Device) -> TactxModel {
-    device.seed(seed);
-    cfg.model.init(device)
+    super::seeded(device, seed, || cfg.model.init(device))
 }
 
 /// Trains on the dataset in `dataset_dir` into `out` (see [`RunDir`]).
@@ -647,9 +649,14 @@ pub fn train(
     bar.finish_and_clear();
     let finished = end == cfg.epochs;
     if finished {
+        let model = model.valid();
         checkpoint::save_model(&model, &cfg.model, &run.model())?;
+        let run_json = std::fs::read(run.run_json())
+            .with_context(|| format!("{}: cannot read", run.run_json().display()))?;
+        let space = checkpoint::latent_space_id(&run_json);
         for kind in SensorKind::ALL {
-            checkpoint::save_encoder(&model, kind, &cfg.model, &norm, &run.encoder(kind))?;
+            let path = run.encoder(kind);
+            checkpoint::save_encoder(&model, kind, &cfg.model, &norm, &space, &path)?;
         }
         #[cfg(feature = "rerun")]
         record_losses(&history, &run.recording())?;
