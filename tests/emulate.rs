@@ -257,17 +257,17 @@ fn a_simulated_finger_is_a_tactile_source_like_a_device() {
     );
 }
 
-/// README's vendor-side lines, run as written (with a `fields()` of known values), feed the
-/// Daimon driver.
+/// The vendor-side lines of `docs/devices.md`, run as written (with a `fields()` of known
+/// values), feed the Daimon driver.
 #[test]
 fn the_readme_vendor_lines_feed_the_daimon_driver() {
-    let readme =
-        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/devices.md");
+    let readme = std::fs::read_to_string(path).unwrap();
     let block = readme
         .split("<!-- daimon-vendor -->")
         .nth(1)
         .and_then(|s| s.split("<!-- /daimon-vendor -->").next())
-        .expect("README has the vendor block");
+        .expect("docs/devices.md has the vendor block");
     let code = block
         .trim()
         .trim_start_matches("```python")

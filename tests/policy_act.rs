@@ -380,6 +380,12 @@ fn bad_input_is_one_clear_line() {
         tactx(&a).output().unwrap()
     };
     ok(&train("raw", &[]));
+    // Demonstrations of another task than asked for.
+    let e = err_line(&train("raw", &["--task", "wiping"]));
+    assert!(
+        e.contains("demonstrations of pick_and_place, not of wiping"),
+        "{e}"
+    );
     // Resumed with another variant.
     let e = err_line(&train("contact", &["--resume"]));
     assert!(e.contains("cannot be resumed"), "{e}");
@@ -449,4 +455,82 @@ fn bad_input_is_one_clear_line() {
             .unwrap(),
     );
     assert!(e.contains("expected an ACT policy"), "{e}");
+}
+
+#[test]
+fn the_study_scores_every_deployment_and_lays_out_the_papers_tables() {
+    let dir = tempfile::tempdir().unwrap();
+    // Two-second episodes: the demonstration fails and is trained on all the same.
+    let text = PRESET
+        .replace("time_limit_s = 9.0", "time_limit_s = 2.0")
+        .replace(
+            "[policy.model]",
+            "include_failed = true\n[policy.study]\ntasks = [\"pick_and_place\", \
+         \"pick_and_place_ood\"]\nsensors = [\"eflesh\", \"flexitac\"]\nvariants = \
+         [\"vision\", \"tactx\"]\nruns = 1\nrollouts = 1\n[policy.model]",
+        );
+    let text = text.replace("steps = 400", "steps = 2");
+    let exp = Experiment::from_text(&text, Path::new("preset.toml")).unwrap();
+    let tactx = tactx_run(dir.path(), "dddddddddddddddd");
+    let opts = tactx::imitation::study::StudyOptions {
+        assets: tactx::assets::AssetPaths::new(assets()),
+        backend: Backend::Flex,
+        progress: false,
+    };
+    let mut log = Vec::new();
+    let mut record = |s: String, _: f64, skipped: bool| {
+        log.push((s, skipped));
+        Ok(())
+    };
+    let r = tactx::imitation::study::run_study(&exp, &text, dir.path(), &tactx, &opts, &mut record)
+        .unwrap();
+    // Vision once (its score stands for every direction); TactX from each source to both.
+    let mut got: Vec<String> = r
+        .scores
+        .iter()
+        .map(|s| format!("{} {} {}->{}", s.setting, s.variant, s.source, s.deploy))
+        .collect();
+    got.sort();
+    let want = [
+        "pick_and_place tactx eflesh->eflesh",
+        "pick_and_place tactx eflesh->flexitac",
+        "pick_and_place tactx flexitac->eflesh",
+        "pick_and_place tactx flexitac->flexitac",
+        "pick_and_place vision eflesh->eflesh",
+        "pick_and_place_ood tactx eflesh->eflesh",
+        "pick_and_place_ood tactx eflesh->flexitac",
+        "pick_and_place_ood tactx flexitac->eflesh",
+        "pick_and_place_ood tactx flexitac->flexitac",
+        "pick_and_place_ood vision eflesh->eflesh",
+    ];
+    assert_eq!(got, want);
+    assert!(r.scores.iter().all(|s| s.rollouts == 1));
+    let md = std::fs::read_to_string(dir.path().join("policy/study.md")).unwrap();
+    for row in [
+        "| TactX / eFlesh -> FlexiTac |",
+        "| Vision / FlexiTac -> eFlesh |",
+        "| Vision + TactX / eFlesh |",
+        "| tactx |",
+    ] {
+        assert!(md.contains(row), "{row} missing:\n{md}");
+    }
+    // The paper's numbers beside ours: TactX E -> F on pick-and-place is 1.3 ± 0.9 there.
+    assert!(md.contains("(1.3 ± 0.9)"), "{md}");
+    assert!(
+        dir.path()
+            .join("policy/figures/transfer-pick_and_place.png")
+            .exists()
+    );
+    // A rerun skips every finished piece.
+    let mut log2 = Vec::new();
+    let mut record2 = |s: String, _: f64, skipped: bool| {
+        log2.push((s, skipped));
+        Ok(())
+    };
+    let r2 =
+        tactx::imitation::study::run_study(&exp, &text, dir.path(), &tactx, &opts, &mut record2)
+            .unwrap();
+    assert_eq!(r2, r);
+    assert!(log2.iter().all(|(_, skipped)| *skipped), "{log2:?}");
+    assert_eq!(log2.len(), log.len());
 }

@@ -240,8 +240,15 @@ fn training_lowers_the_losses_and_aligns_pairs_beyond_an_untrained_model() {
     let e = tactx::train::checkpoint::load_model(&rd.model(), Some(&other), &device).unwrap_err();
     assert!(format!("{e:#}").contains("another architecture"), "{e:#}");
     let forged = tmp.path().join("forged.safetensors");
-    tactx::train::checkpoint::save_encoder(&trained, SensorKind::Daimon, &other, &norm, "forged", &forged)
-        .unwrap();
+    tactx::train::checkpoint::save_encoder(
+        &trained,
+        SensorKind::Daimon,
+        &other,
+        &norm,
+        "forged",
+        &forged,
+    )
+    .unwrap();
     let e = DeployedEncoder::load(&forged, SensorKind::Daimon, &device).unwrap_err();
     assert!(
         format!("{e:#}").contains("does not fit the architecture"),

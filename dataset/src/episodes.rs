@@ -246,7 +246,7 @@ impl DemoWriter {
                     "holds demonstrations of task {} from another preset (sha256 {}); \
                      choose another --out",
                     m.task,
-                    &m.config_sha256[..12.min(m.config_sha256.len())]
+                    crate::parts::short(&m.config_sha256)
                 )));
             }
             if m.policy != header.policy {
@@ -360,6 +360,12 @@ impl Demos {
         let e = &self.manifest.episodes[k];
         let path = self.dir.join(&e.file);
         let bad = |what: String| DatasetError::shard(path.clone(), what);
+        let inside = Path::new(&e.file)
+            .components()
+            .all(|c| matches!(c, std::path::Component::Normal(_)));
+        if !inside {
+            return Err(bad("is not a path inside the demonstrations folder".into()));
+        }
         let columns = Columns::open(&path, e.bytes)?;
         if columns.config_sha256() != Some(self.manifest.config_sha256.as_str()) {
             return Err(bad("was written by another preset".into()));
@@ -414,10 +420,15 @@ impl EpisodeFile {
     }
 
     /// Camera `name`'s RGB frame at `step` (height x width x 3 bytes), if it was recorded.
+    /// `None` too for a camera stored in another layout than [T, H, W, 3] or a step past
+    /// its end (the manifest's cameras are checked when the episode is opened).
     pub fn image(&self, name: &str, step: usize) -> Option<&[u8]> {
-        let shape = self.columns.shape(&format!("images.{name}"))?;
-        let size = shape[1] * shape[2] * 3;
-        Some(&self.columns.bytes(&format!("images.{name}"))[step * size..(step + 1) * size])
+        let key = format!("images.{name}");
+        let &[n, h, w, 3] = self.columns.shape(&key)? else {
+            return None;
+        };
+        let size = h * w * 3;
+        (step < n).then(|| &self.columns.bytes(&key)[step * size..(step + 1) * size])
     }
 
     /// Whether the left and right pads were touched, per step (the `contact` column).

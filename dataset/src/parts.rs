@@ -254,9 +254,12 @@ pub fn merge(out: &Path, parts: &[PathBuf]) -> Result<Manifest, DatasetError> {
     Ok(manifest)
 }
 
-/// The first 12 hex digits of a hash, for messages.
-fn short(sha: &str) -> &str {
-    &sha[..sha.len().min(12)]
+/// The first 12 hex digits of a hash, for messages: its first 12 characters, since a
+/// damaged record's hash can be any text (cut at byte 12, a multi-byte character panicked).
+pub(crate) fn short(sha: &str) -> &str {
+    sha.char_indices()
+        .nth(12)
+        .map_or(sha, |(end, _)| &sha[..end])
 }
 
 /// Makes `to` name the file `from`: kept if it already is that file, else a hard link, else

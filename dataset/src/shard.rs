@@ -430,7 +430,11 @@ impl Shard {
 
     /// Contact-gate labels.
     pub fn contact(&self) -> Vec<bool> {
-        self.columns.bytes("contact").iter().map(|&b| b != 0).collect()
+        self.columns
+            .bytes("contact")
+            .iter()
+            .map(|&b| b != 0)
+            .collect()
     }
 
     /// Timestamps (s).
@@ -450,4 +454,3 @@ impl Shard {
             .observation(SIDES[side], self.sensors[side], frame)
     }
 }
-

@@ -1,8 +1,12 @@
 //! The parsers over arbitrary byte streams (no panic, nothing invented from nothing, the
 //! same frames whatever the chunking) and over valid frames spliced with garbage and fed in
-//! arbitrary chunks (every valid frame after a resynchronization is recovered, in order).
+//! arbitrary chunks (every valid frame after a resynchronization is recovered, in order);
+//! then the drivers over the same streams read through `std::io::Read` in any chunks, with
+//! read timeouts and an unplugged device (exactly the parser's frames come out, zeroed and,
+//! for FlexiTac, windowed, and the stream ends with at most one error).
 //!
-//! Cases per harness: `TACTX_FUZZ_CASES` (default 200, the fast run CI does). A long run:
+//! Cases per harness: `TACTX_FUZZ_CASES` (default 200, the fast run CI does; the Daimon
+//! driver, which resamples every field to 224 x 224, a hundredth of it). A long run:
 //!
 //! ```text
 //! TACTX_FUZZ_CASES=1000000 cargo test --release -p hardware --test fuzz
@@ -12,11 +16,14 @@
 //! file (proptest's default), which is checked in and replayed before the new cases.
 
 use hardware::daimon;
+use hardware::driver::{DaimonDriver, EFleshDriver, EFleshMode, FlexiTacDriver};
 use hardware::eflesh::{self, BINARY_FRAME, BinaryParser, BoardFrame, TextParser};
-use hardware::flexitac::{self, FrameParser, Layout};
+use hardware::flexitac::{self, FrameParser, HostProcessing, Layout};
 use proptest::collection::vec;
 use proptest::prelude::*;
 use proptest::sample::Index;
+use sensor_models::observation::{DAIMON_SIZE, FLEXITAC_COLS, FLEXITAC_ROWS};
+use sensor_models::{Health, Observation, TactileSource};
 
 /// The proptest settings of every harness here: `TACTX_FUZZ_CASES` cases (default 200).
 fn config() -> ProptestConfig {
@@ -387,5 +394,287 @@ proptest! {
             .map(|f| (f.rows, f.cols, f.values))
             .collect();
         prop_assert_eq!(got, want);
+    }
+}
+
+// ---- The drivers over the same streams ---------------------------------------------------
+
+/// A device's stream as the drivers read it: `bytes` in the chunk sizes given (cycled), a
+/// read that times out with nothing between some of them, then the end of the stream, or an
+/// I/O error (the device unplugged) when `fails`.
+struct Wire<'a> {
+    bytes: &'a [u8],
+    at: usize,
+    chunks: &'a [usize],
+    reads: usize,
+    timeouts: bool,
+    fails: bool,
+}
+
+impl<'a> Wire<'a> {
+    fn new(bytes: &'a [u8], chunks: &'a [usize], timeouts: bool, fails: bool) -> Self {
+        Self {
+            bytes,
+            at: 0,
+            chunks,
+            reads: 0,
+            timeouts,
+            fails,
+        }
+    }
+}
+
+impl std::io::Read for Wire<'_> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        self.reads += 1;
+        if self.timeouts && self.reads.is_multiple_of(3) {
+            return Err(std::io::ErrorKind::TimedOut.into());
+        }
+        if self.at == self.bytes.len() {
+            return if self.fails {
+                Err(std::io::Error::new(
+                    std::io::ErrorKind::BrokenPipe,
+                    "unplugged",
+                ))
+            } else {
+                Ok(0)
+            };
+        }
+        let n = self.chunks[self.reads % self.chunks.len()]
+            .min(buf.len())
+            .min(self.bytes.len() - self.at);
+        buf[..n].copy_from_slice(&self.bytes[self.at..self.at + n]);
+        self.at += n;
+        Ok(n)
+    }
+}
+
+/// Everything a source gives until its stream ends: the observations, and the error it
+/// ended with (at most one: a source that has failed answers `Ok(None)` from then on, and
+/// so does one whose stream ended, asked again).
+fn drain(src: &mut dyn TactileSource) -> Result<(Vec<Observation>, bool), TestCaseError> {
+    let mut out = Vec::new();
+    let mut failed = false;
+    loop {
+        match src.next_sample() {
+            Ok(Some(s)) => {
+                prop_assert!(!failed, "a sample after the error");
+                prop_assert!(s.time_s.is_finite() && s.time_s >= 0.0);
+                out.push(s.observation);
+            }
+            Ok(None) => break,
+            Err(e) => {
+                prop_assert!(!failed, "a second error: {}", e);
+                prop_assert!(e.to_string().starts_with("fuzz: "), "{}", e);
+                failed = true;
+            }
+        }
+    }
+    prop_assert!(
+        matches!(src.health(), Health::Lost { .. }),
+        "{:?}",
+        src.health()
+    );
+    prop_assert!(src.next_sample().unwrap().is_none());
+    Ok((out, failed))
+}
+
+/// The mean of the first `n` readings, as the drivers' zeroing takes it (sums in f64).
+fn mean_of(readings: &[Vec<f32>]) -> Vec<f32> {
+    let n = readings.len() as f64;
+    (0..readings[0].len())
+        .map(|i| (readings.iter().map(|r| r[i] as f64).sum::<f64>() / n) as f32)
+        .collect()
+}
+
+/// What a mean-zeroing driver gives for `readings`: nothing for the first `zero` (at least
+/// one), then each reading less their mean.
+fn zeroed(readings: &[Vec<f32>], zero: usize) -> Vec<Vec<f32>> {
+    let zero = zero.max(1);
+    if readings.len() <= zero {
+        return Vec::new();
+    }
+    let base = mean_of(&readings[..zero]);
+    readings[zero..]
+        .iter()
+        .map(|r| r.iter().zip(&base).map(|(v, b)| v - b).collect())
+        .collect()
+}
+
+/// A run of valid frames of one kind, each after a little garbage, so that a driver gets
+/// past its zeroing: eFlesh binary or text (kind 0, 1), FlexiTac of each layout (2 to 4) or
+/// small Daimon fields (5).
+fn run(kind: usize, frames: std::ops::Range<usize>) -> impl Strategy<Value = Vec<u8>> {
+    let frame = (
+        vec(any::<u8>(), 0..4),
+        board_frame(),
+        any::<u8>(),
+        1usize..4,
+        1usize..4,
+        -2.0f32..2.0,
+    )
+        .prop_map(move |(garbage, f, fill, rows, cols, seed)| {
+            let mut out = garbage;
+            match kind {
+                0 => out.extend(eflesh::encode_binary(&f)),
+                1 => out.extend(eflesh::encode_text(&f).into_bytes()),
+                2..=4 => {
+                    let l = LAYOUTS[kind - 2];
+                    let raw: Vec<u8> = (0..l.taxels())
+                        .map(|i| (i as u8).wrapping_mul(fill))
+                        .collect();
+                    // No garbage inside a FlexiTac run: a frame is confirmed by the next
+                    // header, so garbage would cost the frame before it.
+                    out.clear();
+                    out.extend(flexitac::encode(&raw));
+                }
+                _ => out.extend(daimon_frame(rows, cols, false, seed, None)),
+            }
+            out
+        });
+    vec(frame, frames).prop_map(|v| v.concat())
+}
+
+/// Any bytes or the soup, or a run of frames of `kind` (see [`run`]) between two soups.
+fn stream(kind: usize, frames: std::ops::Range<usize>) -> impl Strategy<Value = Vec<u8>> {
+    prop_oneof![
+        bytes(),
+        (soup(), run(kind, frames), soup()).prop_map(|(a, b, c)| [a, b, c].concat()),
+    ]
+}
+
+/// The Daimon driver's cases: it resamples every field to 224 x 224 (a millisecond or so),
+/// so it runs a hundredth of `TACTX_FUZZ_CASES` (at least 20).
+fn daimon_driver_config() -> ProptestConfig {
+    let c = config();
+    ProptestConfig {
+        cases: (c.cases / 100).max(20),
+        ..c
+    }
+}
+
+proptest! {
+    #![proptest_config(config())]
+
+    /// The eFlesh driver gives, for any stream in any chunks, with timeouts and with the
+    /// device unplugged at the end, the parser's frames less the mean of the first
+    /// `zero` of them, and ends with one error naming it (unplugged) or none (end of stream).
+    #[test]
+    fn the_eflesh_driver_over_arbitrary_streams(
+        (text, bytes) in any::<bool>().prop_flat_map(|t| (Just(t), stream(t as usize, 0..40))),
+        chunks in chunks(),
+        zero in 0usize..12,
+        timeouts in any::<bool>(),
+        fails in any::<bool>(),
+    ) {
+        let (mode, frames) = if text {
+            (EFleshMode::Text, TextParser::new().push(&bytes))
+        } else {
+            (EFleshMode::Binary, BinaryParser::new().push(&bytes))
+        };
+        let wire = Wire::new(&bytes, &chunks, timeouts, fails);
+        let mut d = EFleshDriver::new("fuzz", wire, mode, zero);
+        let (got, failed) = drain(&mut d)?;
+        prop_assert_eq!(failed, fails);
+        let readings: Vec<Vec<f32>> = frames.iter().map(|f| f.field_ut.to_vec()).collect();
+        let want = zeroed(&readings, zero);
+        prop_assert_eq!(got.len(), want.len());
+        for (o, w) in got.iter().zip(&want) {
+            let Observation::EFlesh(e) = o else {
+                return Err(TestCaseError::fail(format!("not an eFlesh observation: {o:?}")));
+            };
+            prop_assert_eq!(&e.field_ut[..], &w[..]);
+        }
+    }
+
+    /// The FlexiTac driver, for any stream, pad and window origin: a window that does not fit
+    /// the pad is refused; one that does gives the parser's frames (the last one too, at the
+    /// end of the stream), windowed, after the host processing's zeroing.
+    #[test]
+    fn the_flexitac_driver_over_arbitrary_streams(
+        (layout, bytes, origin) in (0..LAYOUTS.len()).prop_flat_map(|l| {
+            let pad = LAYOUTS[l];
+            let fitting = (0..=pad.rows - FLEXITAC_ROWS, 0..=pad.cols - FLEXITAC_COLS);
+            (
+                Just(l),
+                stream(2 + l, 25..40),
+                prop_oneof![4 => fitting, 1 => (0usize..6, 0usize..20)],
+            )
+        }),
+        chunks in chunks(),
+        timeouts in any::<bool>(),
+        fails in any::<bool>(),
+    ) {
+        let layout = LAYOUTS[layout];
+        let wire = Wire::new(&bytes, &chunks, timeouts, fails);
+        let fits = origin.0 + FLEXITAC_ROWS <= layout.rows && origin.1 + FLEXITAC_COLS <= layout.cols;
+        let mut d = match FlexiTacDriver::new("fuzz", wire, layout, origin) {
+            Ok(d) => d,
+            Err(e) => {
+                prop_assert!(!fits, "{}", e);
+                prop_assert!(e.to_string().starts_with("fuzz: "), "{}", e);
+                return Ok(());
+            }
+        };
+        prop_assert!(fits);
+        let (got, failed) = drain(&mut d)?;
+        prop_assert_eq!(failed, fails);
+        let mut parser = FrameParser::new(layout);
+        let mut frames = parser.push(&bytes);
+        frames.extend(parser.finish());
+        let mut host = HostProcessing::new(FLEXITAC_ROWS * FLEXITAC_COLS);
+        let want: Vec<(Vec<u8>, Vec<f32>)> = frames
+            .iter()
+            .filter_map(|f| {
+                let raw: Vec<u8> = (0..FLEXITAC_ROWS)
+                    .flat_map(|r| {
+                        let at = (origin.0 + r) * layout.cols + origin.1;
+                        f[at..at + FLEXITAC_COLS].to_vec()
+                    })
+                    .collect();
+                host.process(&raw).map(|p| (raw, p))
+            })
+            .collect();
+        prop_assert_eq!(got.len(), want.len());
+        for (o, (raw, pressure)) in got.iter().zip(&want) {
+            let Observation::FlexiTac(t) = o else {
+                return Err(TestCaseError::fail(format!("not a FlexiTac observation: {o:?}")));
+            };
+            prop_assert_eq!(&t.raw, raw);
+            prop_assert_eq!(&t.pressure, pressure);
+            prop_assert!(t.pressure.iter().all(|p| (0.0..=1.0).contains(p)));
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(daimon_driver_config())]
+
+    /// The Daimon driver gives, for any stream, the parser's fields resampled to the model's
+    /// frame, less the mean of the first `zero`: finite (the fields here are bounded).
+    #[test]
+    fn the_daimon_driver_over_arbitrary_streams(
+        bytes in stream(5, 0..8),
+        chunks in chunks(),
+        zero in 0usize..4,
+        timeouts in any::<bool>(),
+        fails in any::<bool>(),
+    ) {
+        let fields = daimon::FrameParser::new().push(&bytes);
+        let wire = Wire::new(&bytes, &chunks, timeouts, fails);
+        let mut d = DaimonDriver::new("fuzz", wire, zero);
+        let (got, failed) = drain(&mut d)?;
+        prop_assert_eq!(failed, fails);
+        let readings: Vec<Vec<f32>> = fields.iter().map(|f| daimon::resample(f, DAIMON_SIZE)).collect();
+        let want = zeroed(&readings, zero);
+        prop_assert_eq!(got.len(), want.len());
+        for (o, w) in got.iter().zip(&want) {
+            let Observation::Daimon(i) = o else {
+                return Err(TestCaseError::fail(format!("not a Daimon observation: {o:?}")));
+            };
+            prop_assert_eq!(i.image.len(), DAIMON_SIZE * DAIMON_SIZE * 3);
+            prop_assert!(i.image == *w, "not the zeroed resampled field");
+            prop_assert!(i.image.iter().all(|v| v.is_finite()));
+        }
     }
 }

@@ -110,6 +110,9 @@ pub struct ReproduceArgs {
     /// Training seeds, overriding `reproduce.seeds` (e.g. 1,2,3 for mean and spread).
     #[arg(long, value_delimiter = ',')]
     seeds: Option<Vec<u64>>,
+    /// Leave out the policy stage (the preset's [policy.study]).
+    #[arg(long)]
+    skip_policy: bool,
 }
 
 /// Runs `tactx train`.
@@ -268,6 +271,7 @@ pub fn reproduce(args: ReproduceArgs) -> Result<()> {
             backend: args.backend,
             progress: true,
             seeds: args.seeds,
+            skip_policy: args.skip_policy,
         },
     )?;
     println!();

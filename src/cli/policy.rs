@@ -1,9 +1,9 @@
 //! `tactx policy train` and `tactx policy eval`: ACT policies on the demonstrations, and
 //! their closed-loop evaluation with any sensor.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use sensor_models::SensorKind;
 use sim::task::TaskKind;
@@ -11,9 +11,10 @@ use sim::task::TaskKind;
 use super::AssetArgs;
 use crate::experiment::Experiment;
 use crate::imitation::Variant;
-use crate::imitation::deploy::{ActPolicy, Execution};
-use crate::imitation::trainer::{PolicyRun, PolicyTrainOptions, train_policy};
-use crate::policy::rollout::{Harness, Outcome, rollout_id, run_episode, summary};
+use crate::imitation::deploy::Execution;
+use crate::imitation::eval::evaluate_policy;
+use crate::imitation::trainer::{PolicyTrainOptions, train_policy};
+use crate::policy::rollout::summary;
 use crate::train::Backend;
 
 /// `tactx policy`.
@@ -48,6 +49,9 @@ pub struct TrainArgs {
     /// Output run folder.
     #[arg(long)]
     out: PathBuf,
+    /// The task the demonstrations must be of (a check: the task is the demonstrations').
+    #[arg(long)]
+    task: Option<String>,
     /// The TactX run (`tactx train --out`) whose frozen encoders a tactx policy reads.
     #[arg(long)]
     tactx_run: Option<PathBuf>,
@@ -124,6 +128,17 @@ pub fn run(cmd: PolicyCommand) -> Result<()> {
 
 fn train(args: TrainArgs) -> Result<()> {
     let exp = Experiment::load(&args.config)?;
+    if let Some(t) = &args.task {
+        let want = TaskKind::parse(t).context("--task")?;
+        let m = dataset::episodes::DemoManifest::read(&args.demos)?;
+        if m.task != want.name() {
+            anyhow::bail!(
+                "{}: demonstrations of {}, not of {want}",
+                args.demos.display(),
+                m.task
+            );
+        }
+    }
     let mut cfg = exp.policy.clone().unwrap_or_default();
     if let Some(s) = args.steps {
         cfg.steps = s;
@@ -166,114 +181,6 @@ fn train(args: TrainArgs) -> Result<()> {
         args.out.display()
     );
     Ok(())
-}
-
-/// The outcome of `tactx policy eval`, as its --json file holds it.
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-pub struct EvalReport {
-    /// The task setting.
-    pub task: String,
-    /// The variant.
-    pub variant: Variant,
-    /// Trained with.
-    pub trained: SensorKind,
-    /// Deployed with.
-    pub deployed: SensorKind,
-    /// SHA-256 of the ACT weights.
-    pub weights_sha256: String,
-    /// Successes.
-    pub successes: usize,
-    /// Episodes.
-    pub episodes: usize,
-    /// Per episode: (id, success, steps).
-    pub outcomes: Vec<(u64, bool, u64)>,
-}
-
-/// Evaluates the policy file (or run folder) `run` deployed with `deployed` on `episodes`
-/// rollout episodes of `task` (default: its own).
-#[allow(clippy::too_many_arguments)]
-pub fn evaluate_policy(
-    run: &Path,
-    deployed: Option<SensorKind>,
-    task: Option<&str>,
-    episodes: u64,
-    seed: Option<u64>,
-    encoders: Option<&Path>,
-    execution: Option<Execution>,
-    backend: Backend,
-    assets: &crate::assets::AssetPaths,
-) -> Result<(EvalReport, Vec<Outcome>)> {
-    let file = if run.is_dir() {
-        PolicyRun(run.to_path_buf()).policy()
-    } else {
-        run.to_path_buf()
-    };
-    if !file.exists() {
-        bail!(
-            "{}: no policy file (a finished `tactx policy train` run holds policy.safetensors)",
-            file.display()
-        );
-    }
-    let meta = crate::imitation::checkpoint::read_policy_meta(&file)?;
-    let deployed = deployed.unwrap_or(meta.sensor);
-    let trained_task = TaskKind::parse(&meta.task)?;
-    let task = match task {
-        None => trained_task,
-        Some(t) => {
-            let t = TaskKind::parse(t).context("--task")?;
-            let ood = trained_task == TaskKind::PickAndPlace && t == TaskKind::PickAndPlaceOod;
-            if t != trained_task && !ood {
-                bail!(
-                    "{}: a {trained_task} policy cannot be scored on {t}",
-                    file.display()
-                );
-            }
-            t
-        }
-    };
-    let (arm, sensors) = crate::policy::load_assets(assets)?;
-    let cfg = crate::imitation::PresetView::of(&meta.preset, &file)?;
-    let execution = execution.unwrap_or(if cfg.policy.temporal_ensemble {
-        Execution::Ensemble(cfg.policy.ensemble_k)
-    } else {
-        Execution::OpenLoop
-    });
-    let device = backend.device()?;
-    let mut policy = ActPolicy::load(
-        &file,
-        deployed,
-        encoders,
-        sensors.daimon.params(),
-        execution,
-        &device,
-    )?;
-    let observe = policy.observes();
-    let h = Harness {
-        arm: &arm,
-        tasks: &cfg.tasks,
-        task,
-        seed: seed.unwrap_or(cfg.seed),
-        sensors: &sensors,
-        observe: &observe,
-        cameras: Some(&cfg.cameras),
-    };
-    let outcomes = (0..episodes)
-        .map(|k| run_episode(&h, &mut policy, rollout_id(k), false, None))
-        .collect::<Result<Vec<_>>>()?;
-    let report = EvalReport {
-        task: task.to_string(),
-        variant: meta.variant,
-        trained: meta.sensor,
-        deployed,
-        weights_sha256: policy.weights_sha256(),
-        successes: outcomes.iter().filter(|o| o.success).count(),
-        episodes: outcomes.len(),
-        outcomes: outcomes
-            .iter()
-            .map(|o| (o.id, o.success, o.steps))
-            .collect(),
-    };
-    Ok((report, outcomes))
 }
 
 fn eval(args: EvalArgs) -> Result<()> {

@@ -40,6 +40,12 @@ pub struct PolicyConfig {
     pub temporal_ensemble: bool,
     /// k of the ensembling weights (ACT's 0.01).
     pub ensemble_k: f64,
+    /// A local torchvision ResNet checkpoint (safetensors, torchvision's names, e.g. an
+    /// ImageNet ResNet-18 converted once with `safetensors.torch.save_file(m.state_dict())`)
+    /// the camera backbone starts from, as the paper's ImageNet-pretrained one; absent: from
+    /// scratch. Nothing is downloaded.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub camera_backbone_init: Option<std::path::PathBuf>,
     /// The ACT architecture.
     pub model: ActArch,
     /// The transfer study of `tactx reproduce` (absent: the policy stage is skipped).
@@ -64,6 +70,7 @@ impl Default for PolicyConfig {
             daimon_composite: [240, 320],
             temporal_ensemble: true,
             ensemble_k: 0.01,
+            camera_backbone_init: None,
             model: ActArch::default(),
             study: None,
         }

@@ -1,7 +1,9 @@
 //! ACT policies on the demonstrations (the paper's Section 4.4 and Appendix D): the tactile
 //! variants ([`variant`]), the binary-contact detector ([`contact`]), what a policy reads
 //! ([`data`]), policy files ([`checkpoint`]), training ([`trainer`]), deployment through
-//! the rollout harness with any sensor ([`deploy`]) and the transfer study ([`study`]).
+//! the rollout harness with any sensor ([`deploy`], [`eval`]) and the transfer study of
+//! `tactx reproduce` ([`study`]; its tables beside the paper's numbers, [`paper`], in
+//! [`tables`]).
 //!
 //! The network itself is the workspace's `act` crate; this module feeds it the project's
 //! demonstrations and observations.
@@ -10,6 +12,10 @@ pub mod checkpoint;
 pub mod contact;
 pub mod data;
 pub mod deploy;
+pub mod eval;
+pub mod paper;
+pub mod study;
+pub mod tables;
 pub mod trainer;
 pub mod variant;
 

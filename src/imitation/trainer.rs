@@ -13,11 +13,11 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use act::{Act, act_loss};
+use act::{Act, ActInput, ActTarget, act_loss};
 use anyhow::{Context, Result, bail};
 use burn::module::{Module, ModuleVisitor, Param, ParamId};
 use burn::optim::grad_clipping::GradientClippingConfig;
-use burn::optim::lr_scheduler::module_lr_scheduler::ModuleLrScheduler;
+use burn::optim::lr_scheduler::module_lr_scheduler::{ModuleLearningRate, ModuleLrScheduler};
 use burn::optim::{AdamWConfig, GradientsParams, ModuleOptimizer};
 use burn::prelude::*;
 use rand::SeedableRng;
@@ -345,6 +345,12 @@ pub fn train_policy(
     };
 
     let mut model = crate::train::seeded(&ad, seed, || acfg.init(&ad));
+    if let Some(p) = &cfg.camera_backbone_init {
+        model
+            .camera_backbone
+            .load_torchvision(p)
+            .map_err(|e| anyhow::anyhow!("policy.camera_backbone_init: {e}"))?;
+    }
     let mut optim: ModuleOptimizer = AdamWConfig::new()
         .with_weight_decay(cfg.weight_decay as f32)
         .with_grad_clipping(None::<GradientClippingConfig>)
@@ -413,23 +419,20 @@ pub fn train_policy(
             .collect();
         let eps = Tensor::<2>::from_data(TensorData::new(eps, [batch.len, acfg.latent_dim]), &ad);
         let (input, target) = to_tensors(&batch, &acfg, [ch, cw], cfg.daimon_composite, &ad);
-        // Dropout draws from the device's generator, reseeded for the step.
-        let out = crate::train::seeded(&ad, s, || {
-            model.forward_with_noise(input, Some(&target), Some(eps))
-        });
-        let losses = act_loss(&out, &target, kl_weight);
-        let vals = [
-            scalar(&losses.l1),
-            scalar(&losses.kl),
-            scalar(&losses.total),
-        ];
+        let step_in = StepInput {
+            input,
+            target,
+            eps,
+            seed: s,
+            kl_weight,
+            clip: cfg.grad_clip_norm,
+        };
+        let vals;
+        (model, vals) = train_step(model, &mut optim, lr.step(), step_in);
         if !vals.iter().all(|v| v.is_finite()) {
             bail!("step {step}: the loss is not finite ({vals:?}); lower policy.learning_rate");
         }
-        let mut grads = GradientsParams::from_grads(losses.total.backward(), &model);
-        let norm = clip_global_norm(&mut grads, &model, cfg.grad_clip_norm);
-        model = optim.step(lr.step(), model, grads);
-        for (a, v) in acc.iter_mut().zip(vals.iter().chain([&norm])) {
+        for (a, v) in acc.iter_mut().zip(vals) {
             *a += v;
         }
         n_acc += 1;
@@ -465,6 +468,48 @@ pub fn train_policy(
         metrics: history,
         finished,
     })
+}
+
+/// One training step's input.
+pub struct StepInput {
+    /// The observations.
+    pub input: ActInput,
+    /// The demonstrated chunk.
+    pub target: ActTarget,
+    /// The reparameterization noise, [batch, latent].
+    pub eps: Tensor<2>,
+    /// The seed of the step's dropout draws.
+    pub seed: u64,
+    /// lambda_KL.
+    pub kl_weight: f64,
+    /// Global gradient norm bound.
+    pub clip: f64,
+}
+
+/// One AdamW step: forward with the CVAE posterior, L1 + lambda_KL KL, backward, the gradient
+/// clipped by global norm, the update. Returns the model and (L1, KL, total, gradient norm
+/// before clipping).
+pub fn train_step(
+    model: Act,
+    optim: &mut ModuleOptimizer,
+    lr: ModuleLearningRate,
+    s: StepInput,
+) -> (Act, [f64; 4]) {
+    let device = s.eps.device();
+    // Dropout draws from the device's generator, reseeded for the step.
+    let out = crate::train::seeded(&device, s.seed, || {
+        model.forward_with_noise(s.input, Some(&s.target), Some(s.eps))
+    });
+    let losses = act_loss(&out, &s.target, s.kl_weight);
+    let vals = [
+        scalar(&losses.l1),
+        scalar(&losses.kl),
+        scalar(&losses.total),
+    ];
+    let mut grads = GradientsParams::from_grads(losses.total.backward(), &model);
+    let norm = clip_global_norm(&mut grads, &model, s.clip);
+    let model = optim.step(lr, model, grads);
+    (model, [vals[0], vals[1], vals[2], norm])
 }
 
 fn scalar(t: &Tensor<1>) -> f64 {

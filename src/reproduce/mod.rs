@@ -58,6 +58,8 @@ pub struct ReproduceOptions {
     pub progress: bool,
     /// Seeds overriding `reproduce.seeds`.
     pub seeds: Option<Vec<u64>>,
+    /// Leave out the policy stage even when the preset has `[policy.study]`.
+    pub skip_policy: bool,
 }
 
 /// Wall time of one stage.
@@ -247,6 +249,42 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
         None => None,
     };
 
+    // 5. The policy study, with the TactX encoders of the first seed.
+    let policy = match exp.policy.as_ref().and_then(|p| p.study.as_ref()) {
+        Some(_) if !opts.skip_policy => {
+            if !rcfg.variants.contains(&Objective::Tactx) {
+                bail!(
+                    "{}: [policy.study] deploys TactX encoders: `reproduce.variants` must \
+                     include \"tactx\"",
+                    preset.display()
+                );
+            }
+            let text_str = String::from_utf8(text.clone())
+                .with_context(|| format!("{}: not UTF-8", preset.display()))?;
+            let tactx = run_dir(out, seeds[0], Objective::Tactx, false);
+            let sopts = crate::imitation::study::StudyOptions {
+                assets: opts.assets.clone(),
+                backend: opts.backend,
+                progress: opts.progress,
+            };
+            let mut record = |s: String, t: f64, k: bool| {
+                if !k {
+                    ctx.say(format!("{s}: {t:.1} s"));
+                }
+                stages.record(s, t, k)
+            };
+            Some(crate::imitation::study::run_study(
+                &exp,
+                &text_str,
+                out,
+                &tactx,
+                &sopts,
+                &mut record,
+            )?)
+        }
+        _ => None,
+    };
+
     // 4. The report.
     let t = Instant::now();
     let dataset_sha = evals
@@ -256,6 +294,7 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
         .unwrap_or_default();
     let mut report = build_report(preset, &text, &dataset_sha, &seeds, &rcfg, &evals, out);
     report.scaling = scaling;
+    report.policy = policy;
     write_figures(&report, &rcfg, &seeds, &evals, out)?;
     if let Some(sc) = &report.scaling {
         scaling::figures(sc, &out.join("figures"))?;
@@ -337,6 +376,7 @@ fn build_report(
         checks,
         stages: Vec::new(),
         scaling: None,
+        policy: None,
     }
 }
 

@@ -54,6 +54,9 @@ pub struct Report {
     /// The scaling curves, when the preset asks for them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scaling: Option<super::scaling::Scaling>,
+    /// The policy study (Section 4.4), when the preset has `[policy.study]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub policy: Option<crate::imitation::study::PolicyStudyReport>,
 }
 
 /// Does the latent carry the contact: per-sensor KL, active units and self-reconstruction of
@@ -313,6 +316,18 @@ pub fn markdown(r: &Report) -> String {
     latent_section(&mut s, r);
     if let Some(sc) = &r.scaling {
         super::scaling::markdown(sc, &mut s);
+    }
+    if let Some(p) = &r.policy {
+        // The study's own headings, one level down.
+        let md = crate::imitation::tables::markdown(p).replace("\n#", "\n##");
+        s.push('\n');
+        s.push_str(md.strip_prefix('#').unwrap_or(&md));
+        for setting in &p.study.tasks {
+            let _ = writeln!(
+                s,
+                "\n![transfer {setting}](policy/figures/transfer-{setting}.png)"
+            );
+        }
     }
     if !r.stages.is_empty() {
         let _ = writeln!(

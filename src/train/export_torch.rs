@@ -301,6 +301,7 @@ pub fn export_run(run: &Path, out: &Path) -> Result<Vec<SensorExport>> {
             "weights": format!("{name}.safetensors"),
             "weights_sha256": sha256_hex(&bytes),
             "latent_dim": enc.config.latent_dim,
+            "latent_space": enc.latent_space,
             "model": model_fields(&enc.config, enc.kind),
             "batch_norm": { "eps": bn.epsilon, "momentum": bn.momentum },
             "input": input_spec(enc.kind, &enc.config, &enc.norm),
@@ -334,6 +335,7 @@ pub fn export_run(run: &Path, out: &Path) -> Result<Vec<SensorExport>> {
         "source_run": source.display().to_string(),
         "tactx_version": env!("CARGO_PKG_VERSION"),
         "latent_dim": encoders[0].config.latent_dim,
+        "latent_space": encoders[0].latent_space,
         "sensors": listed,
     });
     write(

@@ -194,6 +194,8 @@ pub(crate) fn word() -> impl Strategy<Value = String> {
     prop_oneof![
         3 => proptest::sample::select(WORDS).prop_map(String::from),
         1 => "[ -~]{0,12}",
+        // Not ASCII: a message that cuts a value to its first bytes must cut at a character.
+        1 => "[a-f0-9\u{e9}\u{3bb}\u{1f600}]{0,16}",
     ]
 }
 

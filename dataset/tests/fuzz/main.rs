@@ -1,9 +1,11 @@
 //! The readers over damaged files: the manifest reader over arbitrary bytes and over valid
 //! manifests with bits flipped, cut short, fields deleted, renamed or of the wrong type; the
 //! shard reader over valid shards cut short, with bytes of the safetensors header or of the
-//! data changed, the header's length field changed, or the header's JSON edited. Either a
-//! clean error that names the file, or a value that passes the reader's own checks and whose
-//! every accessor works: never a panic.
+//! data changed, the header's length field changed, or the header's JSON edited; the
+//! demonstrations reader over a folder whose `demos.json` and episode file are damaged so
+//! (`demos`); the merge of a dataset's parts over damaged `part.json` records (`parts`).
+//! Either a clean error that names the file, or a value that passes the reader's own checks
+//! and whose every accessor works: never a panic.
 //!
 //! Cases per harness: `TACTX_FUZZ_CASES` (default 200, the fast run CI does). A long run
 //! (each case writes its file under `TMPDIR`):
@@ -13,7 +15,8 @@
 //! ```
 //!
 //! A failing case is shrunk and its seed saved to `main.proptest-regressions` beside this
-//! file (proptest's default), to be checked in with the fix and replayed before new cases.
+//! file, or for the modules' harnesses to `../proptest-regressions/{demos,parts}.txt`
+//! (proptest's default), to be checked in with the fix and replayed before new cases.
 
 use std::cell::RefCell;
 use std::path::{Path, PathBuf};
@@ -163,7 +166,9 @@ fn put(path: &Path, bytes: &[u8]) {
     std::fs::write(path, bytes).unwrap();
 }
 
+mod demos;
 mod edits;
+mod parts;
 
 use edits::*;
 
@@ -182,7 +187,12 @@ fn manifest_edit() -> impl Strategy<Value = ManifestEdit> {
 }
 
 fn edited_manifest(edits: &[ManifestEdit]) -> Vec<u8> {
-    let mut bytes = valid_manifest().to_vec();
+    edited_json(valid_manifest(), edits)
+}
+
+/// `base` (a JSON file) with `edits` applied in turn.
+fn edited_json(base: &[u8], edits: &[ManifestEdit]) -> Vec<u8> {
+    let mut bytes = base.to_vec();
     for e in edits {
         match e {
             ManifestEdit::Bytes(b) => apply_bytes(&mut bytes, b),

@@ -1,0 +1,253 @@
+//! The policy stage of `tactx reproduce` (the paper's Section 4.4): demonstrations of each
+//! task, ACT policies of every variant trained on each source sensor's view of them, each
+//! deployed in closed loop with its own sensor (in-domain) and, for the variants that
+//! transfer, with every other sensor (cross-sensor); the results as the paper's tables.
+//!
+//! Layout under `OUT/policy/`: `demos/<task>/` (`tactx demos`),
+//! `runs/<task>/<variant>-<sensor>/run-R/` (`tactx policy train`, with `eval/<setting>-
+//! <deploy>.json` per deployment, written last), `study.json`, `study.md`,
+//! `figures/transfer-<setting>.png`. Every piece is kept once finished and skipped by a rerun.
+//!
+//! Because one simulated episode is observed by every sensor, the demonstrations of all
+//! sources are the same physical episodes: a vision-only policy's input does not depend on
+//! the source or the deployed sensor, so it is trained once per run and its one score
+//! stands for every direction (on hardware each source had its own demonstrations).
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use sensor_models::SensorKind;
+use serde::{Deserialize, Serialize};
+use sim::task::TaskKind;
+
+use super::Variant;
+use super::eval::{EvalReport, evaluate_policy};
+use super::trainer::{PolicyRun, PolicyTrainOptions, train_policy};
+use crate::assets::AssetPaths;
+use crate::config::Experiment;
+use crate::config::policy::PolicyStudy;
+use crate::train::{Backend, read_json, write_json};
+
+/// Options of the stage.
+#[derive(Debug, Clone)]
+pub struct StudyOptions {
+    /// Assets.
+    pub assets: AssetPaths,
+    /// Backend.
+    pub backend: Backend,
+    /// Progress on the terminal.
+    pub progress: bool,
+}
+
+/// One deployment's score.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Score {
+    /// Task setting.
+    pub setting: String,
+    /// Variant.
+    pub variant: Variant,
+    /// Trained with (for vision-only: the demonstrations' first study sensor).
+    pub source: SensorKind,
+    /// Deployed with.
+    pub deploy: SensorKind,
+    /// Training run index.
+    pub run: usize,
+    /// Successes.
+    pub successes: usize,
+    /// Rollouts.
+    pub rollouts: usize,
+}
+
+/// The stage's results (`study.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PolicyStudyReport {
+    /// `[policy.study]` as run.
+    pub study: PolicyStudy,
+    /// Training steps of every policy.
+    pub steps: usize,
+    /// Every deployment's score.
+    pub scores: Vec<Score>,
+}
+
+/// The base task a setting's policies are trained on (the OOD setting is scored with the
+/// pick-and-place policies).
+pub fn base_task(setting: TaskKind) -> TaskKind {
+    match setting {
+        TaskKind::PickAndPlaceOod => TaskKind::PickAndPlace,
+        t => t,
+    }
+}
+
+fn policy_dir(root: &Path, task: TaskKind, v: Variant, s: SensorKind, run: usize) -> PathBuf {
+    let name = match v {
+        Variant::Vision => "vision".to_string(),
+        v => format!("{v}-{s}"),
+    };
+    root.join("runs")
+        .join(task.name())
+        .join(name)
+        .join(format!("run-{run}"))
+}
+
+/// Runs the stage into `out/policy` (`record(stage, seconds, skipped)` logs each piece) with
+/// the TactX encoders of `tactx_run`.
+pub fn run_study(
+    exp: &Experiment,
+    preset_text: &str,
+    out: &Path,
+    tactx_run: &Path,
+    opts: &StudyOptions,
+    record: &mut dyn FnMut(String, f64, bool) -> Result<()>,
+) -> Result<PolicyStudyReport> {
+    let cfg = exp.policy.clone().unwrap_or_default();
+    let Some(study) = cfg.study.clone() else {
+        bail!("section [policy.study] is missing");
+    };
+    let demos_cfg = exp.demos.clone().unwrap_or_default();
+    let settings: Vec<TaskKind> = study
+        .tasks
+        .iter()
+        .map(|t| TaskKind::parse(t).with_context(|| "field `policy.study.tasks`".to_string()))
+        .collect::<Result<_>>()?;
+    let variants: Vec<Variant> = study
+        .variants
+        .iter()
+        .map(|v| Variant::parse(v).context("field `policy.study.variants`"))
+        .collect::<Result<_>>()?;
+    if let Some(s) = study
+        .sensors
+        .iter()
+        .find(|s| !demos_cfg.sensors.contains(s))
+    {
+        bail!("field `policy.study.sensors`: {s} is not among `demos.sensors`");
+    }
+    let root = out.join("policy");
+    let (arm, sensors) = crate::policy::load_assets(&opts.assets)?;
+    let tasks_cfg = exp.tasks.clone().unwrap_or_default();
+    let mut bases: Vec<TaskKind> = settings.iter().map(|&s| base_task(s)).collect();
+    bases.dedup();
+
+    // Demonstrations.
+    for &task in &bases {
+        let dir = root.join("demos").join(task.name());
+        let t = Instant::now();
+        let sha = dataset::writer::config_sha256(preset_text);
+        if let Ok(m) = dataset::episodes::DemoManifest::read(&dir) {
+            if m.config_sha256 != sha {
+                bail!("{}: demonstrations of another preset", dir.display());
+            }
+            record(format!("demos {task}"), 0.0, true)?;
+            continue;
+        }
+        let h = crate::policy::rollout::Harness {
+            arm: &arm,
+            tasks: &tasks_cfg,
+            task,
+            seed: exp.seed,
+            sensors: &sensors,
+            observe: &demos_cfg.sensors,
+            cameras: Some(&demos_cfg.cameras),
+        };
+        let bar = indicatif::ProgressBar::hidden();
+        crate::policy::demos::write_demos(&h, true, demos_cfg.episodes, preset_text, &dir, &bar)?;
+        record(format!("demos {task}"), t.elapsed().as_secs_f64(), false)?;
+    }
+
+    // Policies: vision-only once per run, the others per source sensor.
+    let mut jobs: Vec<(TaskKind, Variant, SensorKind, usize)> = Vec::new();
+    for &task in &bases {
+        for &v in &variants {
+            let sources: &[SensorKind] = if v == Variant::Vision {
+                &study.sensors[..1]
+            } else {
+                &study.sensors
+            };
+            for &s in sources {
+                for r in 0..study.runs {
+                    jobs.push((task, v, s, r));
+                }
+            }
+        }
+    }
+    for &(task, v, s, r) in &jobs {
+        let dir = policy_dir(&root, task, v, s, r);
+        let label = format!("policy train {task} {v} {s} run {r}");
+        if PolicyRun(dir.clone()).policy().exists() {
+            record(label, 0.0, true)?;
+            continue;
+        }
+        let t = Instant::now();
+        let o = PolicyTrainOptions {
+            tactx_run: (v == Variant::Tactx).then(|| tactx_run.to_path_buf()),
+            seed: Some(sim::splitmix64(exp.seed ^ (0x5eed_0000 + r as u64))),
+            resume: PolicyRun(dir.clone()).run_json().exists(),
+            stop_after: None,
+            backend: opts.backend,
+            progress: opts.progress,
+        };
+        let demos = root.join("demos").join(task.name());
+        train_policy(&cfg, &demos, v, s, &dir, &o, sensors.daimon.params())
+            .with_context(|| label.clone())?;
+        record(label, t.elapsed().as_secs_f64(), false)?;
+    }
+
+    // Deployments.
+    let mut scores = Vec::new();
+    for &setting in &settings {
+        for &(task, v, s, r) in jobs.iter().filter(|j| j.0 == base_task(setting)) {
+            let deploys: Vec<SensorKind> = if v.transfers() && v != Variant::Vision {
+                study.sensors.clone()
+            } else {
+                vec![s]
+            };
+            let dir = policy_dir(&root, task, v, s, r);
+            for d in deploys {
+                let file = dir.join("eval").join(format!("{setting}-{d}.json"));
+                let label = format!("policy eval {setting} {v} {s}->{d} run {r}");
+                let rep: EvalReport = if file.exists() {
+                    record(label, 0.0, true)?;
+                    read_json(&file)?
+                } else {
+                    let t = Instant::now();
+                    let (rep, _) = evaluate_policy(
+                        &dir,
+                        Some(d),
+                        Some(setting.name()),
+                        study.rollouts,
+                        None,
+                        None,
+                        None,
+                        opts.backend,
+                        &opts.assets,
+                    )
+                    .with_context(|| label.clone())?;
+                    std::fs::create_dir_all(dir.join("eval"))?;
+                    write_json(&file, &rep)?;
+                    record(label, t.elapsed().as_secs_f64(), false)?;
+                    rep
+                };
+                scores.push(Score {
+                    setting: setting.name().into(),
+                    variant: v,
+                    source: s,
+                    deploy: d,
+                    run: r,
+                    successes: rep.successes,
+                    rollouts: rep.episodes,
+                });
+            }
+        }
+    }
+    let report = PolicyStudyReport {
+        study,
+        steps: cfg.steps,
+        scores,
+    };
+    write_json(&root.join("study.json"), &report)?;
+    let md = super::tables::markdown(&report);
+    crate::dataset::atomic::write(&root.join("study.md"), md.as_bytes())
+        .with_context(|| format!("{}: cannot write", root.join("study.md").display()))?;
+    super::tables::figures(&report, &root.join("figures"))?;
+    Ok(report)
+}
