@@ -200,7 +200,9 @@ impl PolicyConfig {
                 bail!("field `policy.{name}`: must be at least 1");
             }
         }
-        if self.model.hidden % self.model.heads != 0 || self.model.hidden % 4 != 0 {
+        if !self.model.hidden.is_multiple_of(self.model.heads)
+            || !self.model.hidden.is_multiple_of(4)
+        {
             bail!(
                 "field `policy.model.hidden`: {} must be a multiple of 4 (the 2-D sine position \
                  embedding) and of the {} heads",

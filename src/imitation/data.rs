@@ -159,7 +159,7 @@ pub enum Tactile {
         size: [usize; 2],
     },
     /// The posterior mean of a frozen TactX encoder.
-    Latent(DeployedEncoder),
+    Latent(Box<DeployedEncoder>),
     /// The contact bit.
     Contact(ContactDetector),
 }

@@ -77,7 +77,7 @@ pub fn deployment_tactile(
             let path = RunDir(run.to_path_buf()).encoder(deployed);
             let e = DeployedEncoder::load(&path, deployed, device)?;
             check_latent_space(meta, &path, e.latent_space.as_deref())?;
-            Tactile::Latent(e)
+            Tactile::Latent(Box::new(e))
         }
         Variant::Contact => Tactile::Contact(
             meta.contact

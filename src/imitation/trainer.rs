@@ -159,7 +159,7 @@ pub fn training_tactile(
                     path.display()
                 );
             }
-            (Tactile::Latent(e), Vec::new())
+            (Tactile::Latent(Box::new(e)), Vec::new())
         }
         Variant::Contact => {
             let all = fit_contact(demos, cfg.include_failed)?;
@@ -543,33 +543,12 @@ fn save_checkpoint(
 }
 
 fn checkpoints(run: &PolicyRun) -> Result<Vec<(usize, PathBuf)>> {
-    let dir = run.0.join("checkpoints");
-    if !dir.exists() {
-        return Ok(Vec::new());
-    }
-    let mut all = Vec::new();
-    for e in std::fs::read_dir(&dir).with_context(|| format!("{}: cannot list", dir.display()))? {
-        let p = e?.path();
-        if let Some(n) = p
-            .file_name()
-            .and_then(|n| n.to_str())
-            .and_then(|n| n.strip_prefix("step-"))
-            .and_then(|n| n.parse::<usize>().ok())
-        {
-            all.push((n, p));
-        }
-    }
-    all.sort();
-    Ok(all)
+    crate::train::trainer::numbered_dirs(&run.0.join("checkpoints"), "step-")
 }
 
 /// The latest complete checkpoint (its `state.json`, written last, exists).
 fn last_checkpoint(run: &PolicyRun) -> Result<Option<(PathBuf, usize)>> {
-    Ok(checkpoints(run)?
-        .into_iter()
-        .rev()
-        .find(|(_, p)| p.join("state.json").exists())
-        .map(|(n, p)| (p, n)))
+    Ok(crate::train::trainer::last_complete(checkpoints(run)?))
 }
 
 /// The loss curves as rerun scalars.

@@ -380,17 +380,22 @@ fn checkpoint_dir(run: &RunDir, epochs_done: usize) -> PathBuf {
 
 /// The `epoch-NNNN` folders of the run, with their epoch counts, in ascending order.
 fn checkpoint_epochs(run: &RunDir) -> Result<Vec<(usize, PathBuf)>> {
-    let dir = run.checkpoints();
+    numbered_dirs(&run.checkpoints(), "epoch-")
+}
+
+/// The folders `PREFIX<number>` of `dir` with their numbers, in ascending order (none if
+/// `dir` does not exist): a run's checkpoints.
+pub(crate) fn numbered_dirs(dir: &Path, prefix: &str) -> Result<Vec<(usize, PathBuf)>> {
     if !dir.exists() {
         return Ok(Vec::new());
     }
     let mut all = Vec::new();
-    for e in std::fs::read_dir(&dir).with_context(|| format!("{}: cannot list", dir.display()))? {
+    for e in std::fs::read_dir(dir).with_context(|| format!("{}: cannot list", dir.display()))? {
         let p = e?.path();
         if let Some(n) = p
             .file_name()
             .and_then(|n| n.to_str())
-            .and_then(|n| n.strip_prefix("epoch-"))
+            .and_then(|n| n.strip_prefix(prefix))
             .and_then(|n| n.parse::<usize>().ok())
         {
             all.push((n, p));
@@ -400,14 +405,19 @@ fn checkpoint_epochs(run: &RunDir) -> Result<Vec<(usize, PathBuf)>> {
     Ok(all)
 }
 
+/// The latest complete checkpoint of `all` (number, folder): the highest whose `state.json`
+/// (written last) exists.
+pub(crate) fn last_complete(all: Vec<(usize, PathBuf)>) -> Option<(PathBuf, usize)> {
+    all.into_iter()
+        .rev()
+        .find(|(_, p)| p.join("state.json").exists())
+        .map(|(n, p)| (p, n))
+}
+
 /// The latest complete checkpoint: the `epoch-NNNN` folder with the most epochs whose
 /// `state.json` (written last) exists.
 fn last_checkpoint(run: &RunDir) -> Result<Option<(PathBuf, usize)>> {
-    Ok(checkpoint_epochs(run)?
-        .into_iter()
-        .rev()
-        .find(|(_, p)| p.join("state.json").exists())
-        .map(|(n, p)| (p, n)))
+    Ok(last_complete(checkpoint_epochs(run)?))
 }
 
 fn save_checkpoint(
