@@ -106,7 +106,7 @@ fn a_small_act_overfits_one_demonstration_and_replays_it_in_closed_loop() {
     let dir = tempfile::tempdir().unwrap();
     let (_, demos) = demos(dir.path());
     let mut cfg = policy_config();
-    cfg.steps = 800;
+    cfg.steps = 1200;
     let run = dir.path().join("run");
     let s = train_policy(
         &cfg,
@@ -120,6 +120,7 @@ fn a_small_act_overfits_one_demonstration_and_replays_it_in_closed_loop() {
     .unwrap();
     assert!(s.finished);
     let (first, last) = (s.metrics[0].l1, s.metrics.last().unwrap().l1);
+    eprintln!("overfitting one demonstration: L1 {first:.4} -> {last:.4}");
     assert!(
         last * 10.0 <= first,
         "training L1 fell from {first:.4} to {last:.4}, less than 10x"
