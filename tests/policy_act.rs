@@ -535,3 +535,62 @@ fn the_study_scores_every_deployment_and_lays_out_the_papers_tables() {
     assert!(log2.iter().all(|(_, skipped)| *skipped), "{log2:?}");
     assert_eq!(log2.len(), log.len());
 }
+
+#[test]
+fn a_raw_daimon_policy_reads_composites_through_its_own_backbone() {
+    let dir = tempfile::tempdir().unwrap();
+    // Two-second episodes seen through Daimon, composites shrunk to 24 x 32.
+    let text = PRESET
+        .replace("time_limit_s = 9.0", "time_limit_s = 2.0")
+        .replace(
+            "sensors = [\"eflesh\", \"flexitac\"]",
+            "sensors = [\"daimon\"]",
+        )
+        .replace(
+            "steps = 400",
+            "steps = 3\ninclude_failed = true\ndaimon_composite = [24, 32]",
+        );
+    let cfg = dir.path().join("preset.toml");
+    std::fs::write(&cfg, &text).unwrap();
+    let demos = dir.path().join("demos");
+    ok(&tactx(&[
+        "demos",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--task",
+        "pick_and_place",
+        "--out",
+        demos.to_str().unwrap(),
+    ])
+    .output()
+    .unwrap());
+    let run = dir.path().join("raw-daimon");
+    let pcfg = Experiment::from_text(&text, &cfg).unwrap().policy.unwrap();
+    let s = train_policy(
+        &pcfg,
+        &demos,
+        Variant::Raw,
+        SensorKind::Daimon,
+        &run,
+        &opts(),
+        &daimon(),
+    )
+    .unwrap();
+    assert!(s.finished && s.metrics.iter().all(|m| m.l1.is_finite()));
+    let meta = read_policy_meta(&PolicyRun(run.clone()).policy()).unwrap();
+    assert!(matches!(meta.act.tactile, act::TactileConfig::Image { .. }));
+    let o = ok(&tactx(&[
+        "policy",
+        "eval",
+        "--run",
+        run.to_str().unwrap(),
+        "--episodes",
+        "1",
+    ])
+    .output()
+    .unwrap());
+    assert!(
+        o.contains("| pick_and_place | act-raw (daimon -> daimon) | daimon | 1 |"),
+        "{o}"
+    );
+}
