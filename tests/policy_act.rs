@@ -57,10 +57,18 @@ fn tactx(args: &[&str]) -> Command {
     c
 }
 
-/// Writes the preset and its one demonstration under `dir`.
+/// Writes the preset and its one demonstration under `dir`; it succeeds.
 fn demos(dir: &Path) -> (PathBuf, PathBuf) {
+    let (cfg, out, line) = demos_of(dir, PRESET);
+    assert!(line.contains("1 succeeded"), "{line}");
+    (cfg, out)
+}
+
+/// Writes the preset `text` and its demonstrations under `dir`; returns the preset, the
+/// folder and `tactx demos`' summary line.
+fn demos_of(dir: &Path, text: &str) -> (PathBuf, PathBuf, String) {
     let cfg = dir.join("preset.toml");
-    std::fs::write(&cfg, PRESET).unwrap();
+    std::fs::write(&cfg, text).unwrap();
     let out = dir.join("demos");
     let o = tactx(&[
         "demos",
@@ -73,8 +81,7 @@ fn demos(dir: &Path) -> (PathBuf, PathBuf) {
     ])
     .output()
     .unwrap();
-    assert!(ok(&o).contains("1 succeeded"), "{}", ok(&o));
-    (cfg, out)
+    (cfg, out, ok(&o))
 }
 
 fn policy_config() -> PolicyConfig {
@@ -550,20 +557,7 @@ fn a_raw_daimon_policy_reads_composites_through_its_own_backbone() {
             "steps = 400",
             "steps = 3\ninclude_failed = true\ndaimon_composite = [24, 32]",
         );
-    let cfg = dir.path().join("preset.toml");
-    std::fs::write(&cfg, &text).unwrap();
-    let demos = dir.path().join("demos");
-    ok(&tactx(&[
-        "demos",
-        "--config",
-        cfg.to_str().unwrap(),
-        "--task",
-        "pick_and_place",
-        "--out",
-        demos.to_str().unwrap(),
-    ])
-    .output()
-    .unwrap());
+    let (cfg, demos, _) = demos_of(dir.path(), &text);
     let run = dir.path().join("raw-daimon");
     let pcfg = Experiment::from_text(&text, &cfg).unwrap().policy.unwrap();
     let s = train_policy(
