@@ -177,3 +177,43 @@ fn rollout_prints_its_summary_and_refuses_bad_input() {
         assert!(e.contains(what), "{e}");
     }
 }
+
+#[test]
+fn an_arm_urdf_without_the_tasks_joints_is_one_line() {
+    // The assets with panda_joint4 renamed: the task's robot needs all seven joints.
+    let dir = tempfile::tempdir().unwrap();
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+    let copy = |from: &Path, to: &Path| {
+        std::fs::create_dir_all(to).unwrap();
+        for e in std::fs::read_dir(from).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_file() {
+                std::fs::copy(&p, to.join(p.file_name().unwrap())).unwrap();
+            }
+        }
+    };
+    let assets = dir.path().join("assets");
+    copy(&src, &assets);
+    copy(&src.join("sensors"), &assets.join("sensors"));
+    let urdf = std::fs::read_to_string(assets.join("franka_panda.urdf")).unwrap();
+    assert!(urdf.contains("\"panda_joint4\""));
+    let broken = urdf.replace("\"panda_joint4\"", "\"panda_elbow\"");
+    std::fs::write(assets.join("franka_panda.urdf"), broken).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_tactx"))
+        .args([
+            "rollout",
+            "--task",
+            "pick_and_place",
+            "--episodes",
+            "1",
+            "--assets",
+        ])
+        .arg(&assets)
+        .output()
+        .unwrap();
+    let e = err_line(&o);
+    assert!(
+        e.contains("franka_panda.urdf") && e.contains("panda_joint4"),
+        "{e}"
+    );
+}
