@@ -529,6 +529,15 @@ fn the_study_scores_every_deployment_and_lays_out_the_papers_tables() {
             .join("policy/figures/transfer-pick_and_place.png")
             .exists()
     );
+    // One recorded rollout per setting: the first TactX transfer.
+    let rrd = dir
+        .path()
+        .join("policy/recordings/pick_and_place_ood-tactx-eflesh-to-flexitac.rrd");
+    assert!(
+        std::fs::metadata(&rrd).unwrap().len() > 1000,
+        "{}",
+        rrd.display()
+    );
     // A rerun skips every finished piece.
     let mut log2 = Vec::new();
     let mut record2 = |s: String, _: f64, skipped: bool| {

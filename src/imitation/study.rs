@@ -6,7 +6,8 @@
 //! Layout under `OUT/policy/`: `demos/<task>/` (`tactx demos`),
 //! `runs/<task>/<variant>-<sensor>/run-R/` (`tactx policy train`, with `eval/<setting>-
 //! <deploy>.json` per deployment, written last), `study.json`, `study.md`,
-//! `figures/transfer-<setting>.png`. Every piece is kept once finished and skipped by a rerun.
+//! `figures/transfer-<setting>.png`, `recordings/*.rrd` (one rollout per setting, for
+//! rerun). Every piece is kept once finished and skipped by a rerun.
 //!
 //! Because one simulated episode is observed by every sensor, the demonstrations of all
 //! sources are the same physical episodes: a vision-only policy's input does not depend on
@@ -239,6 +240,38 @@ pub fn run_study(
             }
         }
     }
+    // One recorded rollout per setting: the first transfer of the first policy that
+    // transfers (else the first in-domain one), for rerun.
+    #[cfg(feature = "rerun")]
+    for &setting in &settings {
+        let base = base_task(setting);
+        let pick = jobs
+            .iter()
+            .filter(|j| j.0 == base && j.3 == 0)
+            .find(|j| j.1 != Variant::Vision && j.1.transfers())
+            .or_else(|| jobs.iter().find(|j| j.0 == base));
+        let Some(&(task, v, s, r)) = pick else {
+            continue;
+        };
+        let d = if v.transfers() && v != Variant::Vision {
+            study.sensors.iter().copied().find(|&d| d != s).unwrap_or(s)
+        } else {
+            s
+        };
+        let path = root
+            .join("recordings")
+            .join(format!("{setting}-{v}-{s}-to-{d}.rrd"));
+        let label = format!("policy record {setting} {v} {s}->{d}");
+        if path.exists() {
+            record(label, 0.0, true)?;
+            continue;
+        }
+        let t = Instant::now();
+        std::fs::create_dir_all(root.join("recordings"))?;
+        record_rollout(&policy_dir(&root, task, v, s, r), setting, d, &path, opts)
+            .with_context(|| label.clone())?;
+        record(label, t.elapsed().as_secs_f64(), false)?;
+    }
     let report = PolicyStudyReport {
         study,
         steps: cfg.steps,
@@ -250,4 +283,46 @@ pub fn run_study(
         .with_context(|| format!("{}: cannot write", root.join("study.md").display()))?;
     super::tables::figures(&report, &root.join("figures"))?;
     Ok(report)
+}
+
+/// Records rollout 0 of `setting` by the policy in `dir` deployed with `deploy` to `path`:
+/// the scene, both cameras, the pads' forces, the tactile signals and the actions.
+#[cfg(feature = "rerun")]
+fn record_rollout(
+    dir: &Path,
+    setting: TaskKind,
+    deploy: SensorKind,
+    path: &Path,
+    opts: &StudyOptions,
+) -> Result<()> {
+    use super::deploy::{ActPolicy, Execution};
+    let file = PolicyRun(dir.to_path_buf()).policy();
+    let meta = super::checkpoint::read_policy_meta(&file)?;
+    let view = super::PresetView::of(&meta.preset, &file)?;
+    let (arm, sensors) = crate::policy::load_assets(&opts.assets)?;
+    let execution = if view.policy.temporal_ensemble {
+        Execution::Ensemble(view.policy.ensemble_k)
+    } else {
+        Execution::OpenLoop
+    };
+    let device = opts.backend.device()?;
+    let daimon = sensors.daimon.params().clone();
+    let mut policy = ActPolicy::load(&file, deploy, None, &daimon, execution, &device)?;
+    let observe = policy.observes();
+    let h = crate::policy::rollout::Harness {
+        arm: &arm,
+        tasks: &view.tasks,
+        task: setting,
+        seed: view.seed,
+        sensors: &sensors,
+        observe: &observe,
+        cameras: Some(&view.cameras),
+    };
+    let (rec, tmp) = crate::recording::create("tactx_policy_rollout", path)?;
+    let mut log = |ep: &sim::task::Episode, s: &crate::policy::rollout::StepView| {
+        crate::policy::record::log_step(&rec, "rollout", ep, s, &daimon)
+    };
+    let id = crate::policy::rollout::rollout_id(0);
+    crate::policy::rollout::run_episode(&h, &mut policy, id, false, Some(&mut log))?;
+    crate::recording::finish(rec, tmp, path)
 }
