@@ -201,10 +201,13 @@ fn numpy_reproduces_tactx_encode_from_the_export_and_bad_input_is_one_line() {
 #[test]
 #[ignore = "needs PyTorch: TACTX_TORCH=1 [TACTX_TORCH_PYTHON=...] cargo test --test export_torch -- --ignored"]
 fn pytorch_module_reproduces_tactx_encode() {
-    if std::env::var("TACTX_TORCH").as_deref() != Ok("1") {
-        eprintln!("skipped: set TACTX_TORCH=1 to run the PyTorch check");
-        return;
-    }
+    // Run without torch (e.g. `--include-ignored`), the check fails rather than passing
+    // unchecked.
+    assert_eq!(
+        std::env::var("TACTX_TORCH").as_deref(),
+        Ok("1"),
+        "the PyTorch check needs torch: set TACTX_TORCH=1 (and TACTX_TORCH_PYTHON) to run it"
+    );
     let python = std::env::var("TACTX_TORCH_PYTHON").unwrap_or_else(|_| "python3".into());
     let probe = Command::new(&python)
         .args([

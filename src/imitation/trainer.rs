@@ -314,9 +314,10 @@ pub fn train_policy(
         &device,
     )?;
     let set = TrainingSet::open(demos, &tactile, cfg.include_failed, cfg.std_floor)?;
+    // The TactX latent's width; only a TactX policy reads it.
     let latent_dim = match &tactile {
         Tactile::Latent(e) => e.config.latent_dim,
-        _ => 16,
+        _ => 0,
     };
     let acfg = act_config(&cfg.model, variant, sensor, set.cameras.len(), latent_dim);
     acfg.validate()
