@@ -541,6 +541,21 @@ fn the_study_scores_every_deployment_and_lays_out_the_papers_tables() {
         "{}",
         rrd.display()
     );
+    // The report lists each recording with its policy, direction and outcome.
+    let md = std::fs::read_to_string(dir.path().join("policy/study.md")).unwrap();
+    let rec = r
+        .recordings
+        .iter()
+        .find(|c| c.file == "pick_and_place_ood-tactx-eflesh-to-flexitac.rrd")
+        .expect("the recording is in the report");
+    let outcome = if rec.success { "succeeded" } else { "failed" };
+    let row = format!(
+        "| `recordings/pick_and_place_ood-tactx-eflesh-to-flexitac.rrd` | pick_and_place_ood | \
+         tactx | eFlesh -> FlexiTac | {outcome} after {} steps |",
+        rec.steps
+    );
+    assert!(md.contains(&row), "{row} missing:\n{md}");
+    assert_eq!(r.recordings.len(), 2, "one per setting");
     // A rerun skips every finished piece.
     let mut log2 = Vec::new();
     let mut record2 = |s: String, _: f64, skipped: bool| {

@@ -69,6 +69,28 @@ pub struct PolicyStudyReport {
     pub steps: usize,
     /// Every deployment's score.
     pub scores: Vec<Score>,
+    /// The rollouts recorded for rerun (none in a build without the `rerun` feature).
+    #[serde(default)]
+    pub recordings: Vec<Recording>,
+}
+
+/// One recorded rollout (`recordings/<file>`, with its outcome beside it in `<file>.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Recording {
+    /// The file under `policy/recordings/`.
+    pub file: String,
+    /// Task setting.
+    pub setting: String,
+    /// Variant.
+    pub variant: Variant,
+    /// Trained with.
+    pub source: SensorKind,
+    /// Deployed with.
+    pub deploy: SensorKind,
+    /// Whether the rollout accomplished the task.
+    pub success: bool,
+    /// Control steps it ran.
+    pub steps: u64,
 }
 
 /// The base task a setting's policies are trained on (the OOD setting is scored with the
@@ -242,6 +264,8 @@ pub fn run_study(
     }
     // One recorded rollout per setting: the first transfer of the first policy that
     // transfers (else the first in-domain one), for rerun.
+    #[allow(unused_mut)]
+    let mut recordings = Vec::new();
     #[cfg(feature = "rerun")]
     for &setting in &settings {
         let base = base_task(setting);
@@ -258,24 +282,37 @@ pub fn run_study(
         } else {
             s
         };
-        let path = root
-            .join("recordings")
-            .join(format!("{setting}-{v}-{s}-to-{d}.rrd"));
+        let file = format!("{setting}-{v}-{s}-to-{d}.rrd");
+        let path = root.join("recordings").join(&file);
+        let outcome = root.join("recordings").join(format!("{file}.json"));
         let label = format!("policy record {setting} {v} {s}->{d}");
-        if path.exists() {
+        if path.exists() && outcome.exists() {
             record(label, 0.0, true)?;
+            recordings.push(read_json(&outcome)?);
             continue;
         }
         let t = Instant::now();
         std::fs::create_dir_all(root.join("recordings"))?;
-        record_rollout(&policy_dir(&root, task, v, s, r), setting, d, &path, opts)
+        let o = record_rollout(&policy_dir(&root, task, v, s, r), setting, d, &path, opts)
             .with_context(|| label.clone())?;
+        let rec = Recording {
+            file,
+            setting: setting.name().into(),
+            variant: v,
+            source: s,
+            deploy: d,
+            success: o.success,
+            steps: o.steps,
+        };
+        write_json(&outcome, &rec)?;
+        recordings.push(rec);
         record(label, t.elapsed().as_secs_f64(), false)?;
     }
     let report = PolicyStudyReport {
         study,
         steps: cfg.steps,
         scores,
+        recordings,
     };
     write_json(&root.join("study.json"), &report)?;
     let md = super::tables::markdown(&report);
@@ -286,7 +323,8 @@ pub fn run_study(
 }
 
 /// Records rollout 0 of `setting` by the policy in `dir` deployed with `deploy` to `path`:
-/// the scene, both cameras, the pads' forces, the tactile signals and the actions.
+/// the scene, both cameras, the pads' forces, the tactile signals and the actions; returns
+/// how it went.
 #[cfg(feature = "rerun")]
 fn record_rollout(
     dir: &Path,
@@ -294,7 +332,7 @@ fn record_rollout(
     deploy: SensorKind,
     path: &Path,
     opts: &StudyOptions,
-) -> Result<()> {
+) -> Result<crate::policy::rollout::Outcome> {
     use super::deploy::{ActPolicy, Execution};
     let file = PolicyRun(dir.to_path_buf()).policy();
     let meta = super::checkpoint::read_policy_meta(&file)?;
@@ -323,6 +361,7 @@ fn record_rollout(
         crate::policy::record::log_step(&rec, "rollout", ep, s, &daimon)
     };
     let id = crate::policy::rollout::rollout_id(0);
-    crate::policy::rollout::run_episode(&h, &mut policy, id, false, Some(&mut log))?;
-    crate::recording::finish(rec, tmp, path)
+    let o = crate::policy::rollout::run_episode(&h, &mut policy, id, false, Some(&mut log))?;
+    crate::recording::finish(rec, tmp, path)?;
+    Ok(o)
 }

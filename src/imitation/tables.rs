@@ -212,6 +212,27 @@ pub fn markdown(r: &PolicyStudyReport) -> String {
         md,
         "\nThe paper's claim (TactX transfer above vision-only) {verdict}."
     );
+    if !r.recordings.is_empty() {
+        md.push_str(
+            "\n## Recorded rollouts\n\nRollout 0 of each setting (the scene, both cameras, the \
+             pads' forces, the tactile signals and the actions), for `rerun FILE`:\n\n\
+             | file | setting | policy | trained on -> deployed with | outcome |\n\
+             |---|---|---|---|---|\n",
+        );
+        for c in &r.recordings {
+            let outcome = if c.success { "succeeded" } else { "failed" };
+            let _ = writeln!(
+                md,
+                "| `recordings/{}` | {} | {} | {} -> {} | {outcome} after {} steps |",
+                c.file,
+                c.setting,
+                c.variant,
+                sensor_name(c.source),
+                sensor_name(c.deploy),
+                c.steps
+            );
+        }
+    }
     md
 }
 
