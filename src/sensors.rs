@@ -38,10 +38,10 @@ impl SensorSet {
         }
     }
 
-    /// The in-plane shear stiffness (N/m) of the skin of the sensor `kind`
-    /// (`sensor_models::shear`): what the grasp scene gives the pad that sensor is on.
-    pub fn skin_shear_stiffness(&self, kind: SensorKind) -> f64 {
-        sensor_models::shear::skin_shear_stiffness(
+    /// The skin (shear and torsional stiffness, `sensor_models::shear::skin`) of the sensor
+    /// `kind`: what the grasp scene gives the pad that sensor is on.
+    pub fn skin(&self, kind: SensorKind) -> sensor_models::shear::Skin {
+        sensor_models::shear::skin(
             kind,
             self.daimon.params(),
             self.eflesh.params(),
@@ -49,12 +49,9 @@ impl SensorSet {
         )
     }
 
-    /// The shear stiffness of the two pads' skins (N/m) with `left` and `right` mounted.
-    pub fn skins(&self, left: SensorKind, right: SensorKind) -> [f64; 2] {
-        [
-            self.skin_shear_stiffness(left),
-            self.skin_shear_stiffness(right),
-        ]
+    /// The two pads' skins with `left` and `right` mounted.
+    pub fn skins(&self, left: SensorKind, right: SensorKind) -> [sensor_models::shear::Skin; 2] {
+        [self.skin(left), self.skin(right)]
     }
 }
 

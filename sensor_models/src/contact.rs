@@ -30,6 +30,11 @@ pub struct Contact {
     pub slip: [f64; 2],
     /// Whether the indentor is sliding on the pad (gross slip) rather than sticking.
     pub sliding: bool,
+    /// Moment about the pad normal (+z) that the indentor exerts on the pad surface (N m):
+    /// the grasp's torsion, resisted by the skin and by friction over the contact (see
+    /// [`crate::traction::traction_of`]). 0 where nothing twists.
+    #[serde(default)]
+    pub torque: f64,
     /// Coulomb friction coefficient of this skin against this indentor: the one that decided
     /// `sliding` (the physics scene's), so the sensor models' sliding traction uses the same
     /// one. [`DEFAULT_FRICTION`] where a contact is made by hand.
@@ -93,6 +98,7 @@ impl Contact {
             tangential_force: [0.0; 2],
             slip: [0.0; 2],
             sliding: false,
+            torque: 0.0,
             friction: DEFAULT_FRICTION,
         }
     }
@@ -100,6 +106,12 @@ impl Contact {
     /// The same contact with another friction coefficient.
     pub fn with_friction(mut self, friction: f64) -> Self {
         self.friction = friction;
+        self
+    }
+
+    /// The same contact twisted: `torque` (N m) about the pad normal.
+    pub fn with_torque(mut self, torque: f64) -> Self {
+        self.torque = torque;
         self
     }
 

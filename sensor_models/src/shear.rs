@@ -76,6 +76,79 @@ pub fn flexitac(p: &FlexiTacParams) -> f64 {
     g_over_t * std::f64::consts::PI * a * a
 }
 
+/// Torsional stiffness (N m/rad) of a thin layer of shear modulus `g` (Pa) and thickness
+/// `t` (m) bonded to a rigid backing, twisted under a contact of radius `a` (m): the layer
+/// shears by `theta r / t` at radius `r`, so `M = g pi a^4 theta / (2 t)`.
+pub fn thin_layer_torsion(g: f64, t: f64, a: f64) -> f64 {
+    g * std::f64::consts::PI * a.powi(4) / (2.0 * t)
+}
+
+/// The torsional stiffness (N m/rad) of a circular contact of radius `a` (m) on an elastic
+/// half-space of shear modulus `g` (Pa), without slip: `16 g a^3 / 3` (the twisted rigid
+/// punch of Reissner and Sagoci, which Lubkin's no-slip Hertz contact shares; Johnson,
+/// *Contact Mechanics*, 7.3). Poisson's ratio does not enter: torsion changes no volume.
+pub fn half_space_torsion(g: f64, a: f64) -> f64 {
+    16.0 * g * a.powi(3) / 3.0
+}
+
+/// One pad skin's stiffness against the grasp's loads at the reference contact: in-plane
+/// shear (N/m) and twist about the pad normal (N m/rad).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Skin {
+    /// Tangential stiffness (N/m).
+    pub shear: f64,
+    /// Torsional stiffness (N m/rad).
+    pub torsion: f64,
+}
+
+impl Skin {
+    /// A skin of `shear` (N/m) and `torsion` (N m/rad).
+    pub fn new(shear: f64, torsion: f64) -> Self {
+        Self { shear, torsion }
+    }
+}
+
+/// The Daimon gel's torsional stiffness (N m/rad) at the reference contact: the larger of
+/// the half-space and thin-layer limits, as for its shear.
+pub fn daimon_torsion(p: &DaimonParams) -> f64 {
+    let g = p.youngs_modulus / (2.0 * (1.0 + p.poisson_ratio));
+    let a = REFERENCE_CONTACT_RADIUS;
+    half_space_torsion(g, a).max(thin_layer_torsion(g, p.thickness, a))
+}
+
+/// The eFlesh lattice's torsional stiffness (N m/rad) at the reference contact: its
+/// Winkler bed twisted as a thin layer.
+pub fn eflesh_torsion(p: &EFleshParams) -> f64 {
+    let g = p.flesh_modulus / (2.0 * (1.0 + p.flesh_poisson));
+    thin_layer_torsion(g, p.flesh_thickness, REFERENCE_CONTACT_RADIUS)
+}
+
+/// FlexiTac's torsional stiffness (N m/rad) at the reference contact: its bed's `G / T`
+/// (as in [`flexitac`]) twisted as a thin layer, `(G / T) pi a^4 / 2`.
+pub fn flexitac_torsion(p: &FlexiTacParams) -> f64 {
+    let a = REFERENCE_CONTACT_RADIUS;
+    flexitac(p) / (std::f64::consts::PI * a * a) * std::f64::consts::PI * a.powi(4) / 2.0
+}
+
+/// The skin of the sensor `kind` (shear and torsion), from the shipped parameters of the
+/// three models as given.
+pub fn skin(
+    kind: SensorKind,
+    daimon_p: &DaimonParams,
+    eflesh_p: &EFleshParams,
+    flexitac_p: &FlexiTacParams,
+) -> Skin {
+    let torsion = match kind {
+        SensorKind::Daimon => daimon_torsion(daimon_p),
+        SensorKind::EFlesh => eflesh_torsion(eflesh_p),
+        SensorKind::FlexiTac => flexitac_torsion(flexitac_p),
+    };
+    Skin::new(
+        skin_shear_stiffness(kind, daimon_p, eflesh_p, flexitac_p),
+        torsion,
+    )
+}
+
 /// The tangential stiffness (N/m) of the skin of the sensor `kind`, from the shipped
 /// parameters of the three models as given.
 pub fn skin_shear_stiffness(
@@ -117,5 +190,32 @@ mod tests {
         // eFlesh: G = 1.5 MPa / 2.6 = 0.577 MPa; x pi x 9 mm^2 / 8 mm = 2.04 kN/m.
         assert!((e - 2039.0).abs() < 1.0, "eflesh {e}");
         assert!(f > d && d > e, "flexitac {f}, daimon {d}, eflesh {e}");
+    }
+
+    #[test]
+    fn torsion_has_the_limits_of_a_twisted_contact_and_each_skin_its_own() {
+        // The thin layer overtakes the half-space at a / t = 32 / (3 pi).
+        let (g, t) = (4.0e5, 0.004);
+        let a = 32.0 / (3.0 * std::f64::consts::PI) * t;
+        assert!((thin_layer_torsion(g, t, a) / half_space_torsion(g, a) - 1.0).abs() < 1e-12);
+        // A thin layer's twist and shear stiffness differ by the polar radius of gyration
+        // of the disc, a^2 / 2.
+        let r = REFERENCE_CONTACT_RADIUS;
+        assert!((thin_layer_torsion(g, t, r) / thin_layer(g, t, r) - r * r / 2.0).abs() < 1e-18);
+        let d = daimon_torsion(&DaimonParams::builtin());
+        let e = eflesh_torsion(&EFleshParams::builtin());
+        let f = flexitac_torsion(&FlexiTacParams::builtin());
+        // Daimon: 16 x 0.405 MPa x (3 mm)^3 / 3 = 0.0584 N m/rad (the half-space limit).
+        assert!((d - 0.05838).abs() < 1e-4, "daimon {d}");
+        // eFlesh: 2.04 kN/m x (3 mm)^2 / 2 = 9.18e-3 N m/rad.
+        assert!((e - 9.176e-3).abs() < 1e-5, "eflesh {e}");
+        assert!(f > e && d > e, "flexitac {f}, daimon {d}, eflesh {e}");
+        let s = skin(
+            SensorKind::EFlesh,
+            &DaimonParams::builtin(),
+            &EFleshParams::builtin(),
+            &FlexiTacParams::builtin(),
+        );
+        assert_eq!(s, Skin::new(eflesh(&EFleshParams::builtin()), e));
     }
 }

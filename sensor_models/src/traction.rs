@@ -1,7 +1,7 @@
 //! Tangential traction over a contact: how the in-plane load of a [`Contact`] is spread over
-//! the cells that carry its normal pressure.
+//! the cells that carry its normal pressure, its torsion included.
 
-use crate::contact::Contact;
+use crate::contact::{Contact, Grid};
 
 /// The tangential traction field (Pa, along pad x and y) over the cells with pressure `p`.
 ///
@@ -49,6 +49,117 @@ pub fn traction_per_pressure(contact: &Contact) -> [f64; 2] {
     }
 }
 
+/// A contact's tangential traction over the pressure's cells.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Traction {
+    /// `q = c p` in every cell (no torsion): the factors of [`traction_per_pressure`], which
+    /// lets a model transform the pressure alone.
+    Proportional([f64; 2]),
+    /// A field (Pa, along pad x and y), row-major like the pressure.
+    Field {
+        /// Along pad x.
+        qx: Vec<f64>,
+        /// Along pad y.
+        qy: Vec<f64>,
+    },
+}
+
+/// The tangential traction of `contact` over the cells of `grid` with pressure `p` (Pa),
+/// its moment about the pad normal ([`Contact::torque`]) included.
+///
+/// Without torsion (or without touch, or while the contact slides as a whole) this is
+/// [`traction_per_pressure`]'s proportional field. With a torque `T` the sticking traction
+/// adds a rotation about the pressure centre `r0` in proportion to pressure and lever arm,
+/// `q = (c + k z x (r - r0)) p` (the uniform-stick approximation of the translational load,
+/// extended to the twist: each cell's share grows with its distance from the centre, as
+/// in the elastic solution of a twisted contact, Johnson, *Contact Mechanics*, 7.3; the
+/// translational part has no moment about the pressure centre). Each cell's traction is
+/// capped at `friction p` along its own direction (the rim, where the lever is longest,
+/// slips first: partial slip in torsion), and `k` is raised until the field's moment equals
+/// `T`; a torque beyond what the whole contact can hold slips it in torsion, every cell at
+/// `friction p` around the centre.
+pub fn traction_of(contact: &Contact, grid: &Grid, p: &[f64]) -> Traction {
+    let c = traction_per_pressure(contact);
+    let torque = contact.torque;
+    let total: f64 = p.iter().sum();
+    if torque == 0.0 || contact.normal_force <= 0.0 || contact.sliding || total <= 0.0 {
+        return Traction::Proportional(c);
+    }
+    debug_assert_eq!(p.len(), grid.len());
+    let area = grid.cell_area();
+    // The pressure centre, and each loaded cell's lever arm from it.
+    let (mut x0, mut y0) = (0.0, 0.0);
+    for (k, &pk) in p.iter().enumerate() {
+        x0 += pk * grid.x(k % grid.nx);
+        y0 += pk * grid.y(k / grid.nx);
+    }
+    let (x0, y0) = (x0 / total, y0 / total);
+    let arm = |k: usize| (grid.x(k % grid.nx) - x0, grid.y(k / grid.nx) - y0);
+    let mu = contact.friction;
+    // The traction of cell k at twist factor kt, capped at friction.
+    let cell = |k: usize, kt: f64| -> (f64, f64) {
+        let (dx, dy) = arm(k);
+        let (vx, vy) = (c[0] - kt * dy, c[1] + kt * dx);
+        let v = vx.hypot(vy);
+        let s = if v > mu { mu / v } else { 1.0 } * p[k];
+        (vx * s, vy * s)
+    };
+    let moment = |kt: f64| -> f64 {
+        let mut m = 0.0;
+        for (k, &pk) in p.iter().enumerate() {
+            if pk > 0.0 {
+                let (dx, dy) = arm(k);
+                let (qx, qy) = cell(k, kt);
+                m += dx * qy - dy * qx;
+            }
+        }
+        m * area
+    };
+    // Uncapped, the twist's moment is kt * sum(p r^2) A exactly.
+    let polar: f64 = p
+        .iter()
+        .enumerate()
+        .map(|(k, &pk)| {
+            let (dx, dy) = arm(k);
+            pk * (dx * dx + dy * dy)
+        })
+        .sum::<f64>()
+        * area;
+    let mut kt = if polar > 0.0 { torque / polar } else { 0.0 };
+    let fits = (0..p.len()).all(|k| {
+        let (dx, dy) = arm(k);
+        p[k] == 0.0 || (c[0] - kt * dy).hypot(c[1] + kt * dx) <= mu
+    });
+    if !fits {
+        // Partial slip: the moment grows monotonically with kt toward the whole contact's
+        // torsional friction; bracket the torque, then bisect.
+        let (mut lo, mut hi) = (0.0f64, kt.abs());
+        let sign = torque.signum();
+        let mut grown = 0;
+        while moment(sign * hi).abs() < torque.abs() && grown < 60 {
+            lo = hi;
+            hi *= 2.0;
+            grown += 1;
+        }
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if moment(sign * mid).abs() < torque.abs() {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        kt = sign * hi;
+    }
+    let (mut qx, mut qy) = (vec![0.0; p.len()], vec![0.0; p.len()]);
+    for k in 0..p.len() {
+        if p[k] > 0.0 {
+            (qx[k], qy[k]) = cell(k, kt);
+        }
+    }
+    Traction::Field { qx, qy }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -86,5 +197,149 @@ mod tests {
         let (qx, _) = traction(&stick, &p);
         let per_pa = 0.3 / 2.0;
         assert!((qx[1] - per_pa * p[1]).abs() < 1e-9);
+    }
+
+    /// A Hertzian pressure `p0 sqrt(1 - r^2 / a^2)` of total `force` on a 64 x 64 grid of
+    /// 0.25 mm cells, centred at `at`; and a contact carrying `force` that matches it.
+    fn hertz(force: f64, a: f64, at: [f64; 2]) -> (Grid, Vec<f64>, Contact) {
+        let grid = Grid::covering(0.016, 0.016, 64, 64);
+        let mut p: Vec<f64> = (0..grid.len())
+            .map(|k| {
+                let (x, y) = (grid.x(k % 64) - at[0], grid.y(k / 64) - at[1]);
+                (1.0 - (x * x + y * y) / (a * a)).max(0.0).sqrt()
+            })
+            .collect();
+        let sum: f64 = p.iter().sum::<f64>() * grid.cell_area();
+        p.iter_mut().for_each(|v| *v *= force / sum);
+        let c = Contact::pressed(
+            Shape::Sphere { radius: 0.01 },
+            UnitQuaternion::identity(),
+            at,
+            force,
+        );
+        (grid, p, c)
+    }
+
+    /// (force x, force y, moment about the pressure centre) of a field.
+    fn resultants(grid: &Grid, p: &[f64], qx: &[f64], qy: &[f64]) -> (f64, f64, f64) {
+        let total: f64 = p.iter().sum();
+        let x0 = (0..p.len())
+            .map(|k| p[k] * grid.x(k % grid.nx))
+            .sum::<f64>()
+            / total;
+        let y0 = (0..p.len())
+            .map(|k| p[k] * grid.y(k / grid.nx))
+            .sum::<f64>()
+            / total;
+        let a = grid.cell_area();
+        let (mut fx, mut fy, mut m) = (0.0, 0.0, 0.0);
+        for k in 0..p.len() {
+            let (dx, dy) = (grid.x(k % grid.nx) - x0, grid.y(k / grid.nx) - y0);
+            fx += qx[k] * a;
+            fy += qy[k] * a;
+            m += (dx * qy[k] - dy * qx[k]) * a;
+        }
+        (fx, fy, m)
+    }
+
+    fn field(t: Traction) -> (Vec<f64>, Vec<f64>) {
+        match t {
+            Traction::Field { qx, qy } => (qx, qy),
+            Traction::Proportional(c) => panic!("expected a field, got q = {c:?} p"),
+        }
+    }
+
+    #[test]
+    fn without_torsion_the_traction_stays_proportional_to_the_pressure() {
+        let (grid, p, c) = hertz(3.0, 0.003, [0.001, -0.002]);
+        let c = Contact {
+            tangential_force: [0.4, -0.2],
+            ..c
+        };
+        assert_eq!(
+            traction_of(&c, &grid, &p),
+            Traction::Proportional(traction_per_pressure(&c))
+        );
+    }
+
+    #[test]
+    fn a_held_twist_circulates_about_the_pressure_centre_with_the_torque_s_moment() {
+        let (f, a, mu) = (3.0, 0.003, 0.8);
+        let (grid, p, c) = hertz(f, a, [0.001, -0.002]);
+        // A quarter of the contact's torsional friction (3 pi / 16) mu F a: no cell slips.
+        let t = 0.25 * 3.0 * std::f64::consts::PI / 16.0 * mu * f * a;
+        let c = Contact {
+            tangential_force: [0.3, 0.0],
+            ..c.with_torque(t)
+        };
+        let (qx, qy) = field(traction_of(&c, &grid, &p));
+        let (fx, fy, m) = resultants(&grid, &p, &qx, &qy);
+        assert!((m - t).abs() < 1e-9 * t, "moment {m} vs {t}");
+        // The translational load is unchanged: the twist adds no net force.
+        assert!((fx - 0.3).abs() < 1e-9 && fy.abs() < 1e-9, "{fx} {fy}");
+        // Counter-clockwise seen from +z for a positive torque: +y traction on the +x side.
+        let k = |x: f64, y: f64| {
+            let i = ((x + 0.008) / grid.dx) as usize;
+            let j = ((y + 0.008) / grid.dy) as usize;
+            j * grid.nx + i
+        };
+        let (east, west) = (k(0.001 + 0.002, -0.002), k(0.001 - 0.002, -0.002));
+        assert!(
+            qy[east] > 0.0 && qy[west] < 0.0,
+            "{} {}",
+            qy[east],
+            qy[west]
+        );
+        assert!(
+            (0..p.len()).all(|k| qx[k].hypot(qy[k]) <= mu * p[k] * (1.0 + 1e-12)),
+            "no cell beyond friction"
+        );
+    }
+
+    #[test]
+    fn a_twist_near_the_limit_slips_at_the_rim_first_and_beyond_it_slips_everywhere() {
+        let (f, a, mu) = (3.0, 0.003, 0.8);
+        let (grid, p, c) = hertz(f, a, [0.0, 0.0]);
+        let full: f64 = {
+            // Every cell at mu p around the centre: the grid's torsional friction.
+            let area = grid.cell_area();
+            (0..p.len())
+                .map(|k| mu * p[k] * grid.x(k % 64).hypot(grid.y(k / 64)) * area)
+                .sum()
+        };
+        let hertz_full = 3.0 * std::f64::consts::PI / 16.0 * mu * f * a;
+        assert!(
+            (full - hertz_full).abs() < 0.02 * hertz_full,
+            "{full} vs {hertz_full}"
+        );
+        // 90 % of the limit: the moment is met; the outer cells slip, the inner ones stick.
+        let c90 = c.clone().with_torque(0.9 * full);
+        let (qx, qy) = field(traction_of(&c90, &grid, &p));
+        let (_, _, m) = resultants(&grid, &p, &qx, &qy);
+        assert!((m - 0.9 * full).abs() < 1e-6 * full, "{m}");
+        let ratio = |k: usize| qx[k].hypot(qy[k]) / (mu * p[k]);
+        let r = |k: usize| grid.x(k % 64).hypot(grid.y(k / 64));
+        let loaded: Vec<usize> = (0..p.len()).filter(|&k| p[k] > 0.0).collect();
+        let rim = loaded.iter().filter(|&&k| r(k) > 0.9 * a);
+        assert!(rim.clone().count() > 0);
+        assert!(
+            rim.into_iter().all(|&k| ratio(k) > 1.0 - 1e-9),
+            "the rim slips"
+        );
+        let centre = loaded.iter().filter(|&&k| r(k) < 0.2 * a);
+        assert!(
+            centre.into_iter().all(|&k| ratio(k) < 0.9),
+            "the centre sticks"
+        );
+        // Twice the limit: gross torsional slip, every cell at mu p; the moment saturates.
+        let c2 = c.with_torque(2.0 * full);
+        let (qx, qy) = field(traction_of(&c2, &grid, &p));
+        let (_, _, m) = resultants(&grid, &p, &qx, &qy);
+        assert!((m - full).abs() < 1e-6 * full, "{m} vs {full}");
+        let least = loaded
+            .iter()
+            .map(|&k| qx[k].hypot(qy[k]) / (mu * p[k]))
+            .fold(f64::INFINITY, f64::min);
+        assert!(least > 1.0 - 1e-9, "least {least}");
     }
 }

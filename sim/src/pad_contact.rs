@@ -118,6 +118,7 @@ impl ContactTracker {
                 tangential_force: [0.0; 2],
                 slip: [0.0; 2],
                 sliding: false,
+                torque: 0.0,
                 friction: self.friction,
             };
         }
@@ -132,6 +133,7 @@ impl ContactTracker {
             tangential_force,
             slip: [xy[0] - first[0], xy[1] - first[1]],
             sliding,
+            torque: 0.0,
             friction: if force.friction > 0.0 {
                 force.friction
             } else {

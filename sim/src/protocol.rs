@@ -10,7 +10,9 @@
 //!   drawn direction in the pad plane over the first 60 % of the phase (the fixture springs
 //!   resist: shear on both pads, shared in proportion to their skins' shear stiffness); in a
 //!   drawn `slip_fraction` of the trajectories the pull goes past what friction can hold, so
-//!   the pads slide (gross slip) during the stable phase;
+//!   the pads slide (gross slip) during the stable phase; over the same stretch the hand
+//!   twists by the drawn angle about the line through the two contacts (torsion; see
+//!   [`ProtocolConfig::twist_range`]), held to the end;
 //! - release: the force limit ramps back to 0 (the held shear makes the object slide back);
 //! - withdraw: position control opens the fingers back to the start in the first half.
 //!
@@ -19,8 +21,8 @@
 //!
 //! Seeds: episode `e` of config seed `s` draws from `ChaCha8Rng::seed_from_u64(splitmix64(s ^
 //! splitmix64(e)))`, in the order offset x, offset y, rotation, grasp force, lift, pull
-//! angle, tilt angle, tilt axis, slip (one uniform against `slip_fraction`), slip excess:
-//! every draw is made in every trajectory, so the same `(s, e)` always gives the same
+//! angle, tilt angle, tilt axis, slip (one uniform against `slip_fraction`), slip excess,
+//! twist: every draw is made in every trajectory, so the same `(s, e)` always gives the same
 //! trajectory, on any thread.
 
 use std::f64::consts::PI;
@@ -37,6 +39,7 @@ use crate::indentor::{Indentor, IndentorCatalogue};
 use crate::pad_contact::{ContactTracker, pad_force};
 use crate::scene::{PhysicsConfig, Scene};
 use crate::trajectory::{Frame, Phase, Randomization, Trajectory};
+pub use sensor_models::shear::Skin;
 
 /// How many frames each phase lasts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -129,6 +132,17 @@ pub struct ProtocolConfig {
     /// fraction of the pull at the limit (default: [0.05, 0.3], uniform): the object slides
     /// about this fraction of `2 mu F / k_fixture` on the pads.
     pub slip_excess: [f64; 2],
+    /// Half-range of the hand's twist about the grasp axis in the stable phase (rad)
+    /// (default: 0, no torsion; uniform in [-range, range]). The fixture holds the object's
+    /// rotation, so each pad's skin is twisted by the whole angle against it: the indentor
+    /// turns by it in the pad frame, and each pad carries the moment of its skin's torsional
+    /// stiffness (`sensor_models::shear::skin`), which the sensor models spread over the
+    /// contact up to what friction holds (`sensor_models::traction::traction_of`). The
+    /// twist is about the line through the two contact centres, so it adds no shear (a
+    /// twist about another axis adds a pull, which `lift_range` already draws). rapier's
+    /// contacts carry no moment about their normal (no spin friction), so the moment is the
+    /// skins' and is computed outside the solver.
+    pub twist_range: f64,
     /// The physics of the scene.
     pub physics: PhysicsConfig,
 }
@@ -147,6 +161,7 @@ impl Default for ProtocolConfig {
             tilt_range: [1f64.to_radians(), 2f64.to_radians()],
             slip_fraction: 0.25,
             slip_excess: [0.05, 0.3],
+            twist_range: 0.0,
             physics: PhysicsConfig::default(),
         }
     }
@@ -245,6 +260,15 @@ impl ProtocolConfig {
                 format!("0 < min <= max <= 2, got {:?}", self.slip_excess),
             );
         }
+        if !(0.0..=10f64.to_radians()).contains(&self.twist_range) {
+            return err(
+                "twist_range",
+                format!(
+                    "a half-range 0 <= rad <= 10 degrees, got {}",
+                    self.twist_range
+                ),
+            );
+        }
         self.physics.validate()
     }
 
@@ -270,6 +294,7 @@ impl ProtocolConfig {
         let tilt_axis = uniform(-PI, PI);
         let slips = uniform(0.0, 1.0) < self.slip_fraction;
         let excess = uniform(self.slip_excess[0], self.slip_excess[1]);
+        let twist = uniform(-self.twist_range, self.twist_range);
         Randomization {
             offset,
             rotation,
@@ -278,6 +303,7 @@ impl ProtocolConfig {
             pull_angle,
             tilt: [tilt_angle, tilt_axis],
             slip_excess: if slips { excess } else { 0.0 },
+            twist,
         }
     }
 
@@ -349,7 +375,8 @@ impl Simulator {
     }
 
     /// Simulates episode `episode` of the named indentor with both pad skins at
-    /// `cfg.physics.skin_stiffness` (see [`simulate_trajectory`]).
+    /// `cfg.physics.skin_stiffness` and `skin_torsional_stiffness` (see
+    /// [`simulate_trajectory`]).
     pub fn simulate(
         &self,
         indentor: &str,
@@ -357,20 +384,24 @@ impl Simulator {
         seed: u64,
         episode: u64,
     ) -> Result<Trajectory, SimError> {
-        let s = cfg.physics.skin_stiffness;
+        let s = Skin::new(
+            cfg.physics.skin_stiffness,
+            cfg.physics.skin_torsional_stiffness,
+        );
         self.simulate_with_skins(indentor, cfg, seed, episode, [s, s])
     }
 
-    /// Simulates episode `episode` of the named indentor with the left and right pad skins'
-    /// in-plane shear stiffness `skins` (N/m), each from the sensor mounted on that finger, so
-    /// a stiffer skin carries the larger share of a tangential load.
+    /// Simulates episode `episode` of the named indentor with the left and right pad
+    /// `skins` (their shear and torsional stiffness), each from the sensor mounted on that
+    /// finger, so a stiffer skin carries the larger share of a tangential load, and its own
+    /// moment under a twist.
     pub fn simulate_with_skins(
         &self,
         indentor: &str,
         cfg: &ProtocolConfig,
         seed: u64,
         episode: u64,
-        skins: [f64; 2],
+        skins: [Skin; 2],
     ) -> Result<Trajectory, SimError> {
         simulate_trajectory(
             &self.gripper,
@@ -413,10 +444,17 @@ struct Script {
     q_closed: f64,
     force: f64,
     lift: f64,
+    twist: f64,
     effort: f64,
 }
 
 impl Script {
+    /// The hand's twist (rad) at time `t`: ramped in with the pull, then held.
+    fn twist_at(&self, t: f64) -> f64 {
+        let [_, ts, tr, _] = self.t;
+        self.twist * ramp((t - ts) / (0.6 * (tr - ts)))
+    }
+
     /// The command at time `t`; `q_hold` is where the fingers stood when the withdraw began.
     fn at(&self, t: f64, q_hold: Option<f64>) -> Command {
         let [tc, ts, tr, tw] = self.t;
@@ -466,7 +504,7 @@ impl Script {
 }
 
 /// Simulates one scripted grasp of `indentor` by `gripper`: episode `episode` of config seed
-/// `seed`, the left and right pad skins of in-plane shear stiffness `skins` (N/m).
+/// `seed`, the left and right pad `skins`.
 /// Deterministic: the same arguments give the same trajectory.
 pub fn simulate_trajectory(
     gripper: &Gripper,
@@ -474,15 +512,17 @@ pub fn simulate_trajectory(
     cfg: &ProtocolConfig,
     seed: u64,
     episode: u64,
-    skins: [f64; 2],
+    skins: [Skin; 2],
 ) -> Result<Trajectory, SimError> {
     cfg.validate()?;
-    if !skins.iter().all(|k| *k > 0.0 && k.is_finite()) {
+    let ok = |k: f64| k > 0.0 && k.is_finite();
+    if !skins.iter().all(|s| ok(s.shear) && ok(s.torsion)) {
         return Err(SimError::config(
             "skin stiffness",
-            format!("two positive values in N/m, got {skins:?}"),
+            format!("two skins of positive shear (N/m) and torsion (N m/rad), got {skins:?}"),
         ));
     }
+    let shear = skins.map(|s| s.shear);
     let rand = cfg.draw(seed, episode);
     if rand.grasp_force > gripper.max_grasp_force() {
         return Err(SimError::config(
@@ -535,7 +575,7 @@ pub fn simulate_trajectory(
         q_start,
         &cfg.physics,
         dt,
-        skins,
+        shear,
         &pull_axis,
     )?;
     let phases = cfg.phases;
@@ -548,7 +588,8 @@ pub fn simulate_trajectory(
         q_touch,
         q_closed: lo,
         force: rand.grasp_force,
-        lift: cfg.pull(&rand, skins),
+        lift: cfg.pull(&rand, shear),
+        twist: rand.twist,
         effort: gripper.max_grasp_force(),
     };
 
@@ -583,6 +624,7 @@ pub fn simulate_trajectory(
             indentor,
             &mut trackers,
             &script,
+            skins,
             k,
             period,
             phases.phase_of(k),
@@ -604,6 +646,7 @@ fn sample(
     indentor: &Indentor,
     trackers: &mut [ContactTracker; 2],
     script: &Script,
+    skins: [Skin; 2],
     k: usize,
     period: f64,
     phase: Phase,
@@ -622,7 +665,10 @@ fn sample(
             dt,
         );
         let skin = scene.gripper.skin_pose(&scene.world, s);
-        trackers[i].read(&indentor.shape, &pad_poses[i], &skin, &indentor_pose, &f)
+        let c = trackers[i].read(&indentor.shape, &pad_poses[i], &skin, &indentor_pose, &f);
+        // The twist about world y (the grasp axis) is this pad's turn about its normal.
+        let turn = script.twist_at(time) * (pad_poses[i].rotation * Vector3::z()).y;
+        twisted(c, turn, skins[i].torsion)
     });
     let zl = pad_poses[0].rotation * Vector3::z();
     let opening = (pad_poses[1].translation.vector - pad_poses[0].translation.vector).dot(&zl);
@@ -707,6 +753,7 @@ mod tests {
             q_closed: 0.0,
             force: 5.0,
             lift: 0.001,
+            twist: 0.05,
             effort: 70.0,
         };
         let eps = 1e-9;
@@ -717,6 +764,10 @@ mod tests {
                 "force jumps at {t}"
             );
             assert!((a.lift - b.lift).abs() < 1e-6, "lift jumps at {t}");
+            assert!(
+                (s.twist_at(t - eps) - s.twist_at(t + eps)).abs() < 1e-6,
+                "twist jumps at {t}"
+            );
         }
         assert!(
             (s.at(0.3 - eps, None).grip - 0.007).abs() < 1e-6,
@@ -732,4 +783,19 @@ mod tests {
             "withdraw ends open"
         );
     }
+}
+
+/// `c` seen from a pad turned by `turn` (rad) about its normal against the indentor: the
+/// indentor turned by `-turn` about the pad normal through its own position, and, while it
+/// touches, the moment `-torsion * turn` of the twisted skin on the pad (N m).
+fn twisted(mut c: sensor_models::Contact, turn: f64, torsion: f64) -> sensor_models::Contact {
+    if turn == 0.0 {
+        return c;
+    }
+    let r = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -turn);
+    c.pose.rotation = r * c.pose.rotation;
+    if c.is_touching() {
+        c.torque = -torsion * turn;
+    }
+    c
 }

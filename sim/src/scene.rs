@@ -69,6 +69,12 @@ pub struct PhysicsConfig {
     /// (equal for equal pads; rapier's friction leaves a few micrometres of unequal micro-slip,
     /// which a stiffer skin turns into a larger force imbalance: ~4 % here, 13 % at 20000).
     pub skin_stiffness: f64,
+    /// Torsional stiffness of each pad's skin about the pad normal under the contact
+    /// (N m/rad), where the scene is not told each pad's own (the paired dataset gives each
+    /// pad its sensor's, `sensor_models::shear::skin`) (default: 0.0465: a half-space's
+    /// `16 G a^3 / 3` at a 3 mm contact, with the shear modulus that gives the default
+    /// `skin_stiffness` by Mindlin's `8 G a / (2 - nu)`, nu = 0.45: G = 0.32 MPa).
+    pub skin_torsional_stiffness: f64,
     /// Damping ratio of the skin's shear (default: 1).
     pub skin_damping_ratio: f64,
     /// Largest velocity (m/s) at which rapier pushes penetrating bodies apart (default: 1).
@@ -95,6 +101,7 @@ impl Default for PhysicsConfig {
             contact_damping_ratio: 5.0,
             length_unit: 0.01,
             skin_stiffness: 5.0e3,
+            skin_torsional_stiffness: 0.0465,
             skin_damping_ratio: 1.0,
             max_corrective_velocity: 1.0,
         }
@@ -174,6 +181,11 @@ impl PhysicsConfig {
         )?;
         positive("length_unit", self.length_unit, "m")?;
         positive("skin_stiffness", self.skin_stiffness, "N/m")?;
+        positive(
+            "skin_torsional_stiffness",
+            self.skin_torsional_stiffness,
+            "N m/rad",
+        )?;
         positive(
             "skin_damping_ratio",
             self.skin_damping_ratio,

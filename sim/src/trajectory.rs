@@ -42,6 +42,10 @@ pub struct Randomization {
     /// How far past the friction limit the pull goes, as a fraction of the pull at the limit
     /// (0: the grasp holds in the stable phase).
     pub slip_excess: f64,
+    /// The hand's twist about the grasp axis in the stable phase (rad; positive about world
+    /// +y, from the left pad toward the right).
+    #[serde(default)]
+    pub twist: f64,
 }
 
 impl Randomization {

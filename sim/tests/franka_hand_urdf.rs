@@ -48,7 +48,8 @@ fn two_prismatic_fingers_of_0_to_40_mm_the_second_mimicking_the_first() {
 /// Displacements of the left and right pads along the world grasp axis since frame 0.
 fn pad_travel(g: &Gripper, cfg: &ProtocolConfig) -> Vec<(f64, f64)> {
     let cat = IndentorCatalogue::load(&asset("indentors.toml")).unwrap();
-    let tr = simulate_trajectory(g, cat.get("large_ball").unwrap(), cfg, 5, 0, [5.0e3; 2]).unwrap();
+    let skin = sim::protocol::Skin::new(5.0e3, 0.05);
+    let tr = simulate_trajectory(g, cat.get("large_ball").unwrap(), cfg, 5, 0, [skin; 2]).unwrap();
     let y0 = tr.frames[0].pad_poses.map(|p| p.translation.y);
     tr.phase(Phase::Approach)
         .map(|f| {

@@ -1,12 +1,13 @@
 //! Grasps with the variety real grasps have: the pull that shears the pads points anywhere in
 //! the pad plane, a stated fraction of grasps slides during the stable phase, flat faces meet
-//! the pads slightly tilted, and of two pads the stiffer skin carries the larger share of the
-//! tangential load.
+//! the pads slightly tilted, of two pads the stiffer skin carries the larger share of the
+//! tangential load, and a twist of the hand puts each skin's own moment on its pad.
 
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
 use nalgebra::Vector3;
+use sim::protocol::Skin;
 use sim::{Frame, Phase, ProtocolConfig, Simulator, Trajectory};
 
 fn asset(name: &str) -> PathBuf {
@@ -142,7 +143,7 @@ fn a_stiffer_pad_carries_the_larger_share_of_the_shear() {
     };
     let share = |skins: [f64; 2]| {
         let tr = sim
-            .simulate_with_skins("large_ball", &cfg, 3, 0, skins)
+            .simulate_with_skins("large_ball", &cfg, 3, 0, skins.map(|k| Skin::new(k, 0.05)))
             .unwrap();
         let f = held(&tr);
         let t: Vec<f64> = (0..2).map(|i| world_shear(f, i).norm()).collect();
@@ -203,4 +204,79 @@ fn flat_faces_meet_the_pads_tilted_by_the_drawn_angle() {
     let relief = c.relief();
     let (x0, y0) = (c.pose.translation.x, c.pose.translation.y);
     assert!((relief.at(x0 + 0.001, y0) - relief.at(x0 - 0.001, y0)).abs() < 1e-9);
+}
+
+#[test]
+fn a_twist_of_the_hand_puts_each_skin_s_moment_on_its_pad_and_turns_the_indentor() {
+    let sim = simulator();
+    let cfg = ProtocolConfig {
+        force_range: [5.0, 5.0],
+        lift_range: [0.0, 0.0],
+        slip_fraction: 0.0,
+        twist_range: 3f64.to_radians(),
+        ..Default::default()
+    };
+    // The twist is the last draw: every other draw is the same with or without it.
+    let plain = ProtocolConfig {
+        twist_range: 0.0,
+        ..cfg.clone()
+    };
+    for e in 0..20 {
+        let (a, b) = (cfg.draw(7, e), plain.draw(7, e));
+        assert_eq!(sim::Randomization { twist: 0.0, ..a }, b);
+        assert!(a.twist.abs() <= cfg.twist_range && b.twist == 0.0);
+    }
+    let skins = [Skin::new(5000.0, 0.02), Skin::new(5000.0, 0.06)];
+    let tr = sim
+        .simulate_with_skins("square", &cfg, 7, 1, skins)
+        .unwrap();
+    let twist = tr.randomization.twist;
+    assert!(twist.abs() > 0.5f64.to_radians(), "drew {twist}");
+    let untwisted = sim
+        .simulate_with_skins("square", &plain, 7, 1, skins)
+        .unwrap();
+    let (f, g) = (held(&tr), held(&untwisted));
+    for i in 0..2 {
+        let c = &f.contacts[i];
+        // The pad's turn about its own normal: +twist for the left pad (normal along the
+        // grasp axis), -twist for the right one; the skin resists it.
+        let turn = twist * (f.pad_poses[i].rotation * Vector3::z()).y;
+        assert!((turn.abs() - twist.abs()).abs() < 1e-9);
+        let want = -skins[i].torsion * turn;
+        assert!(
+            (c.torque - want).abs() < 1e-12,
+            "pad {i}: {} vs {want}",
+            c.torque
+        );
+        // The indentor turned by -turn about the pad normal, against the untwisted grasp.
+        let rel = c.pose.rotation * g.contacts[i].pose.rotation.inverse();
+        let (axis, angle) = rel.axis_angle().unwrap();
+        assert!(
+            (axis.z.abs() - 1.0).abs() < 1e-6,
+            "about the normal: {axis:?}"
+        );
+        assert!(
+            (angle * axis.z + turn).abs() < 1e-6,
+            "pad {i}: {angle} vs {}",
+            -turn
+        );
+        // Nothing else changes: the same squeeze and shear.
+        assert_eq!(c.normal_force, g.contacts[i].normal_force);
+        assert_eq!(c.tangential_force, g.contacts[i].tangential_force);
+    }
+    // Opposite senses in the two pads' frames; the stiffer skin carries the larger moment.
+    let [l, r] = [f.contacts[0].torque, f.contacts[1].torque];
+    assert!(l * r < 0.0 && r.abs() > 2.9 * l.abs(), "{l} {r}");
+    // No touch, no moment; and an untwisted grasp has none at all.
+    assert!(tr.frames.iter().all(|f| {
+        f.contacts
+            .iter()
+            .all(|c| c.is_touching() || c.torque == 0.0)
+    }));
+    assert!(
+        untwisted
+            .frames
+            .iter()
+            .all(|f| f.contacts.iter().all(|c| c.torque == 0.0))
+    );
 }

@@ -29,7 +29,7 @@ use crate::elastic::{WinklerLayer, WinklerPad};
 use crate::error::ParamError;
 use crate::observation::{EFLESH_CHANNELS, EFleshObservation, Observation, SensorKind};
 use crate::params::{Checker, SensorParams};
-use crate::traction::traction_per_pressure;
+use crate::traction::traction_of;
 
 pub mod subsurface;
 
@@ -271,8 +271,11 @@ impl EFlesh {
         }
         let sol = self.pad.solve(contact);
         let mut acc = [[0.0; OUTPUTS]; MAGNETOMETERS];
-        self.influence
-            .apply(&sol.pressure, traction_per_pressure(contact), &mut acc);
+        self.influence.apply(
+            &sol.pressure,
+            &traction_of(contact, &self.pad.grid, &sol.pressure),
+            &mut acc,
+        );
         let h = self.params.magnet_height;
         let disp = acc.map(|a| {
             // The lattice cannot press a magnet into the board.

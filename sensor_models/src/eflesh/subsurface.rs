@@ -39,6 +39,7 @@ use nalgebra::Vector3;
 use std::f64::consts::PI;
 
 use crate::contact::Grid;
+use crate::traction::Traction;
 
 /// The loads of a point solution: a normal force into the solid, tangential forces along +x
 /// and +y.
@@ -182,15 +183,18 @@ impl Influence {
     }
 
     /// Displacement and rotation of each magnet (the [`OUTPUTS`]) under the pressure `p` (Pa,
-    /// one per cell) and the tangential traction `c p` along x and y (`c` from
-    /// [`crate::traction::traction_per_pressure`]), added to `out`.
-    pub fn apply(&self, p: &[f64], c: [f64; 2], out: &mut [[f64; OUTPUTS]]) {
+    /// one per cell) and the tangential traction `q` (from
+    /// [`crate::traction::traction_of`]), added to `out`.
+    pub fn apply(&self, p: &[f64], q: &Traction, out: &mut [[f64; OUTPUTS]]) {
         let block = self.magnets * OUTPUTS * LOADS;
         for (cell, &pc) in p.iter().enumerate() {
             if pc == 0.0 {
                 continue;
             }
-            let load = [pc, c[0] * pc, c[1] * pc];
+            let load = match q {
+                Traction::Proportional(c) => [pc, c[0] * pc, c[1] * pc],
+                Traction::Field { qx, qy } => [pc, qx[cell], qy[cell]],
+            };
             let k = &self.k[cell * block..(cell + 1) * block];
             for (m, acc) in out.iter_mut().enumerate() {
                 for (o, a) in acc.iter_mut().enumerate() {

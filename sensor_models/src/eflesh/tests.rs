@@ -245,6 +245,56 @@ fn a_tangential_load_moves_the_magnets_sideways_and_turns_bx_by() {
 }
 
 #[test]
+fn a_twist_turns_the_magnets_around_the_contact() {
+    // A wide, flat press over the centre chip, with and without a torque about the pad
+    // normal (counter-clockwise seen from the object, below the contact's torsional
+    // friction): the four outer magnets move around the centre in the torque's sense,
+    // sideways far more than up or down; the centre magnet, 0.7 mm off the axis, least.
+    let m = EFlesh::new(EFleshParams::builtin());
+    let p = m.params().clone();
+    let pressed = Contact::pressed(
+        Shape::Cylinder {
+            radius: 0.008,
+            half_length: 0.005,
+        },
+        UnitQuaternion::identity(),
+        [0.0, 0.0],
+        4.0,
+    );
+    let twisted = pressed.clone().with_torque(0.004);
+    let (a, b) = (m.state(&pressed), m.state(&twisted));
+    let mut outer = 0.0;
+    for (i, chip) in p.magnetometers.iter().enumerate() {
+        let d = b.magnet_displacement[i] - a.magnet_displacement[i];
+        let [ox, oy] = p.magnet_offsets[i];
+        let (x, y) = (chip[0] + ox, chip[1] + oy);
+        let r = x.hypot(y);
+        println!("magnet {i} at ({x:.4}, {y:.4}) moved by {d:?} m");
+        if r < 0.003 {
+            continue;
+        }
+        // Along +z x r: counter-clockwise.
+        let around = (-y * d.x + x * d.y) / r;
+        assert!(around > 0.0, "magnet {i}: {d:?}");
+        assert!(around > 5.0 * d.z.abs(), "magnet {i}: {d:?}");
+        outer += around;
+    }
+    let centre = (b.magnet_displacement[0] - a.magnet_displacement[0]).norm();
+    assert!(
+        centre < 0.3 * outer / 4.0,
+        "centre {centre:e} vs outer {outer:e}"
+    );
+    // The opposite twist turns them back the other way.
+    let back = m.state(&pressed.with_torque(-0.004));
+    let d1 = back.magnet_displacement[1] - a.magnet_displacement[1];
+    let d1p = b.magnet_displacement[1] - a.magnet_displacement[1];
+    assert!(
+        (d1.y + d1p.y).abs() < 1e-3 * d1p.y.abs(),
+        "{d1:?} vs {d1p:?}"
+    );
+}
+
+#[test]
 fn the_reading_clips_at_the_measurement_range() {
     let m = EFlesh::new(EFleshParams::builtin());
     let p = m.params().clone();

@@ -246,6 +246,7 @@ mod tests {
             tangential_force: [0.0; 2],
             slip: [0.0; 2],
             sliding: false,
+            torque: 0.0,
             friction: 0.8,
         }
     }
