@@ -685,6 +685,21 @@ fn sample(
     }
 }
 
+/// `c` seen from a pad turned by `turn` (rad) about its normal against the indentor: the
+/// indentor turned by `-turn` about the pad normal through its own position, and, while it
+/// touches, the moment `-torsion * turn` of the twisted skin on the pad (N m).
+fn twisted(mut c: sensor_models::Contact, turn: f64, torsion: f64) -> sensor_models::Contact {
+    if turn == 0.0 {
+        return c;
+    }
+    let r = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -turn);
+    c.pose.rotation = r * c.pose.rotation;
+    if c.is_touching() {
+        c.torque = -torsion * turn;
+    }
+    c
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -783,19 +798,4 @@ mod tests {
             "withdraw ends open"
         );
     }
-}
-
-/// `c` seen from a pad turned by `turn` (rad) about its normal against the indentor: the
-/// indentor turned by `-turn` about the pad normal through its own position, and, while it
-/// touches, the moment `-torsion * turn` of the twisted skin on the pad (N m).
-fn twisted(mut c: sensor_models::Contact, turn: f64, torsion: f64) -> sensor_models::Contact {
-    if turn == 0.0 {
-        return c;
-    }
-    let r = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -turn);
-    c.pose.rotation = r * c.pose.rotation;
-    if c.is_touching() {
-        c.torque = -torsion * turn;
-    }
-    c
 }

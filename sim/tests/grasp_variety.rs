@@ -236,13 +236,13 @@ fn a_twist_of_the_hand_puts_each_skin_s_moment_on_its_pad_and_turns_the_indentor
         .simulate_with_skins("square", &plain, 7, 1, skins)
         .unwrap();
     let (f, g) = (held(&tr), held(&untwisted));
-    for i in 0..2 {
+    for (i, skin) in skins.iter().enumerate() {
         let c = &f.contacts[i];
         // The pad's turn about its own normal: +twist for the left pad (normal along the
         // grasp axis), -twist for the right one; the skin resists it.
         let turn = twist * (f.pad_poses[i].rotation * Vector3::z()).y;
         assert!((turn.abs() - twist.abs()).abs() < 1e-9);
-        let want = -skins[i].torsion * turn;
+        let want = -skin.torsion * turn;
         assert!(
             (c.torque - want).abs() < 1e-12,
             "pad {i}: {} vs {want}",
