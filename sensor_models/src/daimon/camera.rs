@@ -9,9 +9,9 @@
 //! a library call. Everything here is inlined into `Daimon::camera`, which is compiled for
 //! both SSE2 and AVX2.
 
-use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use rand_distr::StandardNormal;
+
+use super::normal::fill_standard_normal;
 
 /// Normalized Gaussian taps for standard deviation `sigma` (px); a single tap when 0.
 pub(super) fn gaussian_taps(sigma: f64) -> Vec<f32> {
@@ -26,19 +26,54 @@ pub(super) fn gaussian_taps(sigma: f64) -> Vec<f32> {
     taps.iter().map(|t| (t / s) as f32).collect()
 }
 
+/// Output values per block of [`weighted_sum`]: two AVX2 registers of `f32`.
+const LANES: usize = 16;
+
+/// `out[i] = sum_k taps[k] * src(k)[i]` for every `i` of `out`, summed in tap order: from
+/// the first product, or from `0.0 + ` the first product when `from_zero` (as a zeroed
+/// accumulator would; the two differ in the sign of a zero sum).
+///
+/// Each block of [`LANES`] outputs is summed over all the taps in registers and stored once,
+/// instead of the whole line being read and written back once per tap: the same products
+/// summed in the same order, so the same results to the bit.
+#[inline(always)]
+fn weighted_sum<'a>(
+    taps: &[f32],
+    src: impl Fn(usize) -> &'a [f32],
+    out: &mut [f32],
+    from_zero: bool,
+) {
+    let n = out.len();
+    let first = src(0);
+    let start = |t: f32, v: f32| if from_zero { 0.0 + t * v } else { t * v };
+    let full = n - n % LANES;
+    for (b, o) in out[..full].chunks_exact_mut(LANES).enumerate() {
+        let i = b * LANES;
+        let mut acc = [0.0f32; LANES];
+        for (a, &v) in acc.iter_mut().zip(&first[i..i + LANES]) {
+            *a = start(taps[0], v);
+        }
+        for (k, &t) in taps.iter().enumerate().skip(1) {
+            for (a, &v) in acc.iter_mut().zip(&src(k)[i..i + LANES]) {
+                *a += t * v;
+            }
+        }
+        o.copy_from_slice(&acc);
+    }
+    for i in full..n {
+        let mut a = start(taps[0], first[i]);
+        for (k, &t) in taps.iter().enumerate().skip(1) {
+            a += t * src(k)[i];
+        }
+        out[i] = a;
+    }
+}
+
 /// `out[i] = sum_k taps[k] * line[i + k]` for every `i` of `out` ("valid" correlation),
 /// summed in tap order from the first product (as `Iterator::sum` of the products would).
 #[inline(always)]
 fn correlate(line: &[f32], taps: &[f32], out: &mut [f32]) {
-    let n = out.len();
-    for (o, v) in out.iter_mut().zip(&line[..n]) {
-        *o = taps[0] * v;
-    }
-    for (k, &t) in taps.iter().enumerate().skip(1) {
-        for (o, v) in out.iter_mut().zip(&line[k..k + n]) {
-            *o += t * v;
-        }
-    }
+    weighted_sum(taps, |k| &line[k..], out, false);
 }
 
 /// Buffers of the camera stage, kept between frames (see [`super::Frame`]).
@@ -85,19 +120,10 @@ pub(super) fn blur_mm(src: &[f64], n: usize, taps: &[f32], out: &mut [f32], s: &
         correlate(line, taps, t);
     }
     for (j, o) in out.chunks_exact_mut(n).enumerate() {
-        for (k, &t) in taps.iter().enumerate() {
-            let src = &tmp[(j + k).saturating_sub(r).min(n - 1) * n..][..n];
-            if k == 0 {
-                // The sums start from 0.0 (not from the first product: the sign of a zero).
-                for (o, v) in o.iter_mut().zip(src) {
-                    *o = 0.0 + t * v;
-                }
-            } else {
-                for (o, v) in o.iter_mut().zip(src) {
-                    *o += t * v;
-                }
-            }
-        }
+        // The sums start from 0.0 (not from the first product: the sign of a zero).
+        let tmp = &*tmp;
+        let row = |k: usize| &tmp[(j + k).saturating_sub(r).min(n - 1) * n..][..n];
+        weighted_sum(taps, row, o, true);
     }
 }
 
@@ -120,9 +146,7 @@ pub(super) fn correlated_noise(
     s: &mut CameraScratch,
 ) {
     if sigma_px < 0.5 {
-        for o in out.iter_mut() {
-            *o = rng.sample::<f32, _>(StandardNormal);
-        }
+        fill_standard_normal(rng, out);
         return;
     }
     let c = ((sigma_px / 2.0).floor() as usize).max(1);
@@ -132,30 +156,17 @@ pub(super) fn correlated_noise(
     let m = (n - 1) / c + 2;
     let w = m + 2 * r;
     let white = sized(&mut s.white, w * w);
-    for v in white.iter_mut() {
-        *v = rng.sample::<f32, _>(StandardNormal);
-    }
+    fill_standard_normal(rng, white);
     // Horizontal then vertical valid convolution: w x w -> w x m -> m x m.
     let tmp = sized(&mut s.tmp, w * m);
     for (row, t) in white.chunks_exact(w).zip(tmp.chunks_exact_mut(m)) {
         correlate(row, &taps, t);
     }
     let coarse = sized(&mut s.coarse, m * m);
-    for (k, t) in taps.iter().enumerate() {
-        for j in 0..m {
-            let src = &tmp[(j + k) * m..(j + k + 1) * m];
-            let dst = &mut coarse[j * m..(j + 1) * m];
-            if k == 0 {
-                // From 0.0, as a zeroed accumulator would.
-                for (o, v) in dst.iter_mut().zip(src) {
-                    *o = 0.0 + t * v;
-                }
-            } else {
-                for (o, v) in dst.iter_mut().zip(src) {
-                    *o += t * v;
-                }
-            }
-        }
+    let tmp = &*tmp;
+    for (j, dst) in coarse.chunks_exact_mut(m).enumerate() {
+        // From 0.0, as a zeroed accumulator would.
+        weighted_sum(&taps, |k| &tmp[(j + k) * m..(j + k + 1) * m], dst, true);
     }
     // Unit variance: the blurred field's variance is (sum of squared taps)^2; its
     // correlation between neighbouring nodes is rho1.
@@ -175,8 +186,12 @@ pub(super) fn correlated_noise(
     // Each coarse row interpolated along x once, then the rows blended.
     let along_x = sized(&mut s.along_x, m * n);
     for (row, ax) in coarse.chunks_exact(m).zip(along_x.chunks_exact_mut(n)) {
-        for (a, &(i0, b0, b1)) in ax.iter_mut().zip(&axis) {
-            *a = b0 * row[i0] + b1 * row[i0 + 1];
+        match c {
+            1 => interpolate_row::<1>(row, &axis, ax),
+            2 => interpolate_row::<2>(row, &axis, ax),
+            3 => interpolate_row::<3>(row, &axis, ax),
+            4 => interpolate_row::<4>(row, &axis, ax),
+            _ => interpolate_row::<0>(row, &axis, ax),
         }
     }
     for (o, &(j0, a0, a1)) in out.chunks_exact_mut(n).zip(&axis) {
@@ -190,25 +205,49 @@ pub(super) fn correlated_noise(
     }
 }
 
+/// `ax[i] = b0 * row[i0] + b1 * row[i0 + 1]` with `(i0, b0, b1) = axis[i]`, for the
+/// `axis` of [`correlated_noise`] with `C` fine pixels per coarse cell (0: any other
+/// count): the weights repeat with period `C` and `i0` steps by one per period, so each
+/// period is one block of `C` outputs from two neighbouring nodes, without reading `axis` per
+/// pixel (the same products and sums).
+#[inline(always)]
+fn interpolate_row<const C: usize>(row: &[f32], axis: &[(usize, f32, f32)], ax: &mut [f32]) {
+    let full = if C == 0 { 0 } else { ax.len() - ax.len() % C };
+    if C > 0 {
+        let b0: [f32; C] = std::array::from_fn(|p| axis[p].1);
+        let b1: [f32; C] = std::array::from_fn(|p| axis[p].2);
+        for ((o, a), b) in ax[..full]
+            .chunks_exact_mut(C.max(1))
+            .zip(row)
+            .zip(&row[1..])
+        {
+            for p in 0..C {
+                o[p] = b0[p] * a + b1[p] * b;
+            }
+        }
+    }
+    for (a, &(i0, b0, b1)) in ax[full..].iter_mut().zip(&axis[full..]) {
+        *a = b0 * row[i0] + b1 * row[i0 + 1];
+    }
+}
+
 /// `x.round()` (half away from zero) to the bit, without the library call the baseline
-/// x86-64 target makes for it: `as i32` truncates exactly below 2^23, beyond which every
-/// `f32` is an integer already (and NaN and the infinities pass through).
+/// x86-64 target makes for it, and without branches, so that loops over it vectorize:
+/// `as i32` truncates exactly below 2^23, beyond which every `f32` is an integer already
+/// (and NaN and the infinities pass through).
 #[inline(always)]
 pub(super) fn round(x: f32) -> f32 {
-    if x.is_nan() || x.abs() >= 8_388_608.0 {
-        return x;
-    }
     let t = x as i32 as f32;
     let f = x - t;
-    let r = if f >= 0.5 {
-        t + 1.0
-    } else if f <= -0.5 {
-        t - 1.0
-    } else {
-        t
-    };
+    let up = if f >= 0.5 { 1.0 } else { 0.0 };
+    let down = if f <= -0.5 { 1.0 } else { 0.0 };
     // The sign of a zero result too: round(-0.3) is -0.
-    r.copysign(x)
+    let r = (t + up - down).copysign(x);
+    if x.is_nan() || x.abs() >= 8_388_608.0 {
+        x
+    } else {
+        r
+    }
 }
 
 #[cfg(test)]

@@ -37,6 +37,7 @@ use crate::traction::traction_per_pressure;
 
 mod camera;
 mod composite;
+mod normal;
 
 use camera::{CameraScratch, blur_mm, correlated_noise, gaussian_taps};
 pub use composite::{COMPOSITE_SHAPE, composite};
@@ -334,37 +335,42 @@ impl Daimon {
                 }
             }
         }
-        let step = p.depth_step_mm as f32;
         // The reconstruction's errors: one correlated field per channel, drawn in the order
-        // depth, shear x, shear y, each added to its channel.
+        // depth, shear x, shear y.
         let px_mm = p.width * 1e3 / n as f64;
         let sigma_px = 0.5 * p.noise_correlation_mm / px_mm;
         let mut noise = std::mem::take(&mut s.noise);
-        noise.resize(n * n, 0.0);
-        correlated_noise(n, sigma_px, rng, &mut noise, s);
-        let depth_noise = p.depth_noise_mm as f32;
-        for (v, &e) in depth.iter_mut().zip(&noise) {
-            let noisy = *v + depth_noise * e;
-            *v = if step > 0.0 {
-                camera::round(noisy / step) * step
-            } else {
-                noisy
-            };
+        noise.resize(3 * n * n, 0.0);
+        let (depth_e, shear_e) = noise.split_at_mut(n * n);
+        let (sx_e, sy_e) = shear_e.split_at_mut(n * n);
+        for e in [&mut *depth_e, &mut *sx_e, &mut *sy_e] {
+            correlated_noise(n, sigma_px, rng, e, s);
         }
-        let shear_noise = p.shear_noise_mm as f32;
-        for channel in [sx, sy] {
-            correlated_noise(n, sigma_px, rng, &mut noise, s);
-            for (v, &e) in channel.iter_mut().zip(&noise) {
-                *v += shear_noise * e;
+        // Depth: its error added, then quantized.
+        let step = p.depth_step_mm as f32;
+        let depth_noise = p.depth_noise_mm as f32;
+        if step > 0.0 {
+            for (v, &e) in depth.iter_mut().zip(&*depth_e) {
+                *v = camera::round((*v + depth_noise * e) / step) * step;
+            }
+        } else {
+            for (v, &e) in depth.iter_mut().zip(&*depth_e) {
+                *v += depth_noise * e;
             }
         }
+        // Shear: its errors added as the channels are interleaved into the image.
+        let shear_noise = p.shear_noise_mm as f32;
+        let mut image = Vec::with_capacity(3 * n * n);
+        image.extend(
+            depth
+                .iter()
+                .zip(sx.iter().zip(&*sx_e))
+                .zip(sy.iter().zip(&*sy_e))
+                .flat_map(|((&d, (&x, &ex)), (&y, &ey))| {
+                    [d, x + shear_noise * ex, y + shear_noise * ey]
+                }),
+        );
         s.noise = noise;
-        let mut image = vec![0.0f32; n * n * 3];
-        let (depth, shear) = channels.split_at(n * n);
-        let (sx, sy) = shear.split_at(n * n);
-        for (k, px) in image.chunks_exact_mut(3).enumerate() {
-            px.copy_from_slice(&[depth[k], sx[k], sy[k]]);
-        }
         DaimonObservation { image }
     }
 
