@@ -159,19 +159,31 @@ impl ConvPlan {
 
     /// Sets `acc` to `load * sum(factor * spectrum(kernel))` over the `(kernel, factor)` of
     /// `terms`, all on the one `load` spectrum: the kernels combined first, then one complex
-    /// product per frequency (compiled for AVX2 too, as the camera is).
+    /// product per frequency, in one pass over the spectra (compiled for AVX2 too, as the
+    /// camera is).
     pub(super) fn multiply_one(
         &self,
         terms: &[(usize, f64)],
         load: &[Complex64],
         acc: &mut Vec<Complex64>,
     ) {
+        acc.resize(load.len(), Complex64::default());
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2, checked just above.
-            return unsafe { self.multiply_one_avx2(terms, load, acc) };
+            return unsafe { self.multiply_one_avx2(terms, Some(load), acc) };
         }
-        self.multiply_one_generic(terms, load, acc)
+        self.multiply_one_generic(terms, Some(load), acc)
+    }
+
+    /// [`ConvPlan::multiply_one`] with the product written over the load spectrum `spec`.
+    pub(super) fn multiply_in_place(&self, terms: &[(usize, f64)], spec: &mut [Complex64]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { self.multiply_one_avx2(terms, None, spec) };
+        }
+        self.multiply_one_generic(terms, None, spec)
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -179,31 +191,61 @@ impl ConvPlan {
     fn multiply_one_avx2(
         &self,
         terms: &[(usize, f64)],
-        load: &[Complex64],
-        acc: &mut Vec<Complex64>,
+        load: Option<&[Complex64]>,
+        acc: &mut [Complex64],
     ) {
         self.multiply_one_generic(terms, load, acc)
     }
 
+    /// `acc = load * sum(factor * kernel)` per frequency, with `load` the old `acc` when
+    /// `None`: the kernel terms summed in order from the first, then one complex product.
     #[inline(always)]
     fn multiply_one_generic(
         &self,
         terms: &[(usize, f64)],
-        load: &[Complex64],
-        acc: &mut Vec<Complex64>,
+        load: Option<&[Complex64]>,
+        acc: &mut [Complex64],
     ) {
-        acc.resize(load.len(), Complex64::default());
-        let (k0, f0) = (self.kernel(terms[0].0), terms[0].1);
-        for (a, k) in acc.iter_mut().zip(k0) {
-            *a = k * f0;
-        }
-        for &(kernel, factor) in &terms[1..] {
-            for (a, k) in acc.iter_mut().zip(self.kernel(kernel)) {
-                *a += k * factor;
+        let product = |a: &mut Complex64, k: Complex64, v: Complex64| {
+            let mut x = k;
+            x *= v;
+            *a = x;
+        };
+        match (terms, load) {
+            (&[(k0, f0)], Some(load)) => {
+                for ((a, &k), &v) in acc.iter_mut().zip(self.kernel(k0)).zip(load) {
+                    product(a, k * f0, v);
+                }
             }
-        }
-        for (a, v) in acc.iter_mut().zip(load) {
-            *a *= v;
+            (&[(k0, f0)], None) => {
+                for (a, &k) in acc.iter_mut().zip(self.kernel(k0)) {
+                    let v = *a;
+                    product(a, k * f0, v);
+                }
+            }
+            (&[(k0, f0), (k1, f1), (k2, f2)], Some(load)) => {
+                let (k0, k1, k2) = (self.kernel(k0), self.kernel(k1), self.kernel(k2));
+                for ((((a, &k0), &k1), &k2), &v) in acc.iter_mut().zip(k0).zip(k1).zip(k2).zip(load)
+                {
+                    let mut k = k0 * f0;
+                    k += k1 * f1;
+                    k += k2 * f2;
+                    product(a, k, v);
+                }
+            }
+            _ => {
+                let (k0, f0) = (self.kernel(terms[0].0), terms[0].1);
+                let mut sum: Vec<Complex64> = k0.iter().map(|&k| k * f0).collect();
+                for &(kernel, factor) in &terms[1..] {
+                    for (a, &k) in sum.iter_mut().zip(self.kernel(kernel)) {
+                        *a += k * factor;
+                    }
+                }
+                for (i, (a, k)) in acc.iter_mut().zip(sum).enumerate() {
+                    let v = load.map_or(*a, |l| l[i]);
+                    product(a, k, v);
+                }
+            }
         }
     }
 

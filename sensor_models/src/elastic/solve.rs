@@ -78,7 +78,8 @@ impl HalfSpace {
         let (approach, p, iterations) = with_scratch(|s| {
             let mut conv = |field: &[f64], out: &mut [f64]| {
                 plan.forward(field, bx, nonzero_rows(field, bx), s);
-                plan.multiply_one(&[(0, 1.0)], &s.spec, &mut s.acc);
+                plan.multiply_in_place(&[(0, 1.0)], &mut s.spec);
+                std::mem::swap(&mut s.spec, &mut s.acc);
                 plan.inverse(by, bx, out, s);
             };
             polonsky_keer(&window, area, force, tol, max_iter, &mut conv)
@@ -93,6 +94,11 @@ impl HalfSpace {
 /// The load-controlled conjugate-gradient iteration on one window: `relief` (m, infinite
 /// where uncovered) on cells of `area` (m^2), `conv` the normal displacement of a pressure
 /// field on the window. Returns the approach, the pressure and the iterations used.
+///
+/// The sums over the contact (the cells of positive pressure) run over the list of its
+/// cells, in the order of the cells, and the sums over the whole window skip the cells of
+/// zero pressure, which add nothing: the same sums, term for term, as looping over every
+/// cell and testing each, without the serial chain over the cells outside the contact.
 fn polonsky_keer(
     relief: &[f64],
     area: f64,
@@ -115,6 +121,18 @@ fn polonsky_keer(
     let mut g = vec![0.0; n];
     let mut uz = vec![0.0; n];
     let mut r = vec![0.0; n];
+    // The contact: the cells of positive pressure, in order.
+    let mut active = Vec::with_capacity(n);
+    let contact = |p: &[f64], active: &mut Vec<usize>| {
+        active.resize(p.len(), 0);
+        let mut len = 0;
+        for (i, &v) in p.iter().enumerate() {
+            active[len] = i;
+            len += usize::from(v > 0.0);
+        }
+        active.truncate(len);
+    };
+    contact(&p, &mut active);
     let mut g_old_norm = 1.0;
     let mut conj = false;
     let mut approach = 0.0;
@@ -123,46 +141,37 @@ fn polonsky_keer(
         iterations = it + 1;
         conv(&p, &mut uz);
         // Gap without the approach; its mean over the contact is the approach itself.
-        let (mut sum, mut cnt) = (0.0, 0usize);
-        for i in 0..n {
-            g[i] = uz[i] + h_fin[i];
-            if p[i] > 0.0 {
-                sum += g[i];
-                cnt += 1;
-            }
+        for ((g, &u), &h) in g.iter_mut().zip(&uz).zip(&h_fin) {
+            *g = u + h;
         }
-        approach = sum / cnt.max(1) as f64;
+        let mut sum = 0.0;
+        for &i in &active {
+            sum += g[i];
+        }
+        approach = sum / active.len().max(1) as f64;
+        for g in g.iter_mut() {
+            *g -= approach;
+        }
         let mut g_norm = 0.0;
-        for i in 0..n {
-            g[i] -= approach;
-            if p[i] > 0.0 {
-                g_norm += g[i] * g[i];
-            }
+        for &i in &active {
+            g_norm += g[i] * g[i];
         }
-        for i in 0..n {
-            t[i] = if p[i] > 0.0 {
-                g[i] + if conj { g_norm / g_old_norm } else { 0.0 } * t[i]
-            } else {
-                0.0
-            };
+        // The conjugate direction: on the contact, zero elsewhere.
+        let beta = if conj { g_norm / g_old_norm } else { 0.0 };
+        for ((t, &g), &p) in t.iter_mut().zip(&g).zip(&p) {
+            *t = if p > 0.0 { g + beta * *t } else { 0.0 };
         }
         g_old_norm = g_norm.max(1e-300);
         conv(&t, &mut r);
-        let (mut rs, mut rc) = (0.0, 0usize);
-        for i in 0..n {
-            if p[i] > 0.0 {
-                rs += r[i];
-                rc += 1;
-            }
+        let mut rs = 0.0;
+        for &i in &active {
+            rs += r[i];
         }
-        let rmean = rs / rc.max(1) as f64;
+        let rmean = rs / active.len().max(1) as f64;
         let (mut num, mut den) = (0.0, 0.0);
-        for i in 0..n {
-            r[i] -= rmean;
-            if p[i] > 0.0 {
-                num += g[i] * t[i];
-                den += r[i] * t[i];
-            }
+        for &i in &active {
+            num += g[i] * t[i];
+            den += (r[i] - rmean) * t[i];
         }
         let tau = if den.abs() > 0.0 { num / den } else { 0.0 };
         let mut overlap = false;
@@ -176,19 +185,24 @@ fn polonsky_keer(
             }
         }
         conj = !overlap;
-        let total: f64 = p.iter().sum::<f64>() * area;
+        contact(&p, &mut active);
+        let mut total = 0.0;
+        for &i in &active {
+            total += p[i];
+        }
+        let total = total * area;
         if total <= 0.0 {
             break;
         }
         let scale = force / total;
         p.iter_mut().for_each(|v| *v *= scale);
+        contact(&p, &mut active);
         // Complementarity error: pressure times gap, relative to the load times approach.
-        let err: f64 = (0..n)
-            .filter(|&i| p[i] > 0.0)
-            .map(|i| p[i] * g[i].abs())
-            .sum::<f64>()
-            * area;
-        if err <= tol * force * approach.abs().max(1e-9) && it > 0 {
+        let mut err = 0.0;
+        for &i in &active {
+            err += p[i] * g[i].abs();
+        }
+        if err * area <= tol * force * approach.abs().max(1e-9) && it > 0 {
             break;
         }
     }
