@@ -133,10 +133,10 @@ impl Contact {
 /// lines parallel to the pad normal.
 #[derive(Debug)]
 pub struct Relief<'a> {
-    contact: &'a Contact,
-    inv: Isometry3<f64>,
-    dir: Vector3<f64>,
-    lowest_z: f64,
+    pub(crate) contact: &'a Contact,
+    pub(crate) inv: Isometry3<f64>,
+    pub(crate) dir: Vector3<f64>,
+    pub(crate) lowest_z: f64,
 }
 
 impl Relief<'_> {
@@ -160,17 +160,18 @@ impl Relief<'_> {
     pub fn sample(&self, grid: &Grid) -> Vec<f64> {
         const MARGIN: f64 = 1e-9;
         let [x_min, x_max, y_min, y_max] = self.footprint();
-        let mut out = Vec::with_capacity(grid.nx * grid.ny);
-        for j in 0..grid.ny {
+        let mut out = vec![f64::INFINITY; grid.nx * grid.ny];
+        let xs: Vec<f64> = (0..grid.nx).map(|i| grid.x(i)).collect();
+        // The columns inside the box: a contiguous run, the centres being in order.
+        let inside = |x: f64| x >= x_min - MARGIN && x <= x_max + MARGIN;
+        let Some(i0) = xs.iter().position(|&x| inside(x)) else {
+            return out;
+        };
+        let i1 = xs.iter().rposition(|&x| inside(x)).map_or(i0, |i| i + 1);
+        for (j, row) in out.chunks_exact_mut(grid.nx).enumerate() {
             let y = grid.y(j);
-            let row_in = y >= y_min - MARGIN && y <= y_max + MARGIN;
-            for i in 0..grid.nx {
-                let x = grid.x(i);
-                out.push(if row_in && x >= x_min - MARGIN && x <= x_max + MARGIN {
-                    self.at(x, y)
-                } else {
-                    f64::INFINITY
-                });
+            if y >= y_min - MARGIN && y <= y_max + MARGIN {
+                self.at_row(&xs[i0..i1], y, &mut row[i0..i1]);
             }
         }
         out

@@ -22,6 +22,7 @@ pub mod flexitac;
 pub mod geometry;
 pub mod observation;
 pub mod params;
+mod relief_rows;
 pub mod seed;
 pub mod shear;
 pub mod source;

@@ -250,18 +250,24 @@ impl Daimon {
         let approach = solved.approach;
         let scale = coarse.nx as f64 / out.nx as f64;
         let depth = &mut f.depth;
-        for j in 0..out.ny {
+        let xs: Vec<f64> = (0..out.nx).map(|i| out.x(i)).collect();
+        // Per output column, its coarse column.
+        let cols: Vec<usize> = (0..out.nx)
+            .map(|i| (((i as f64 + 0.5) * scale) as usize).min(coarse.nx - 1))
+            .collect();
+        let mut relief_row = vec![0.0; out.nx];
+        for (j, depth) in depth.chunks_exact_mut(out.nx).enumerate() {
             let cj = ((j as f64 + 0.5) * scale) as usize;
             let row = &touching[cj.min(coarse.ny - 1) * coarse.nx..][..coarse.nx];
-            if !row.iter().any(|&t| t) {
+            // The run of output columns over touching coarse cells (in order, as `cols` is).
+            let Some(i0) = cols.iter().position(|&c| row[c]) else {
                 continue;
-            }
-            let y = out.y(j);
-            for i in 0..out.nx {
-                let ci = ((i as f64 + 0.5) * scale) as usize;
-                if row[ci.min(coarse.nx - 1)] {
-                    let k = j * out.nx + i;
-                    depth[k] = depth[k].max(approach - relief.at(out.x(i), y));
+            };
+            let i1 = cols.iter().rposition(|&c| row[c]).map_or(i0, |i| i + 1);
+            relief.at_row(&xs[i0..i1], out.y(j), &mut relief_row[i0..i1]);
+            for i in i0..i1 {
+                if row[cols[i]] {
+                    depth[i] = depth[i].max(approach - relief_row[i]);
                 }
             }
         }
