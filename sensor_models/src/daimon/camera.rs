@@ -232,22 +232,21 @@ fn interpolate_row<const C: usize>(row: &[f32], axis: &[(usize, f32, f32)], ax: 
 }
 
 /// `x.round()` (half away from zero) to the bit, without the library call the baseline
-/// x86-64 target makes for it, and without branches, so that loops over it vectorize:
-/// `as i32` truncates exactly below 2^23, beyond which every `f32` is an integer already
+/// x86-64 target makes for it, and without branches, so that loops over it vectorize: the
+/// truncation toward zero is exact below 2^23, beyond which every `f32` is an integer already
 /// (and NaN and the infinities pass through).
 #[inline(always)]
 pub(super) fn round(x: f32) -> f32 {
-    let t = x as i32 as f32;
-    let f = x - t;
+    let small = x.abs() < 8_388_608.0; // false for NaN
+    let xs = if small { x } else { 0.0 };
+    // SAFETY: `xs` is finite and below 2^23 in magnitude, well within `i32`.
+    let t = unsafe { xs.to_int_unchecked::<i32>() } as f32;
+    let f = xs - t;
     let up = if f >= 0.5 { 1.0 } else { 0.0 };
     let down = if f <= -0.5 { 1.0 } else { 0.0 };
     // The sign of a zero result too: round(-0.3) is -0.
     let r = (t + up - down).copysign(x);
-    if x.is_nan() || x.abs() >= 8_388_608.0 {
-        x
-    } else {
-        r
-    }
+    if small { r } else { x }
 }
 
 #[cfg(test)]
