@@ -111,6 +111,11 @@ impl ConvPlan {
         plan
     }
 
+    /// Cells of the padded buffer.
+    pub(super) fn cells(&self) -> usize {
+        self.px * self.py
+    }
+
     fn half_len(&self) -> usize {
         self.px / 2 + 1
     }
@@ -304,6 +309,23 @@ impl ConvPlans {
     #[cfg(test)]
     pub(super) fn spatial(&self) -> &[Vec<f64>] {
         &self.spatial
+    }
+
+    /// The normal kernel at every offset a `bx x by` window needs, row-major
+    /// `(2 by - 1) x (2 bx - 1)`, offset (0, 0) at row `by - 1`, column `bx - 1`.
+    pub(super) fn window_kernel(&self, bx: usize, by: usize) -> Vec<f64> {
+        let (nx, ny) = self.grid;
+        let (w, h) = (2 * nx as i64, 2 * ny as i64);
+        let wk = 2 * bx - 1;
+        let mut kernel = vec![0.0; (2 * by - 1) * wk];
+        for (r, row) in kernel.chunks_exact_mut(wk).enumerate() {
+            let sy = (r as i64 - (by as i64 - 1)).rem_euclid(h) as usize;
+            for (c, v) in row.iter_mut().enumerate() {
+                let sx = (c as i64 - (bx as i64 - 1)).rem_euclid(w) as usize;
+                *v = self.spatial[0][sy * w as usize + sx];
+            }
+        }
+        kernel
     }
 
     /// The plan for the whole grid (`2 nx x 2 ny`), with every kernel.

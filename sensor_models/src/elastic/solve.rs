@@ -76,19 +76,40 @@ impl HalfSpace {
         let plan = self.plans.window(bx, by);
         let area = self.grid.cell_area();
         let (approach, p, iterations) = with_scratch(|s| {
-            let mut conv = |field: &[f64], out: &mut [f64]| {
+            let conv = |field: &[f64], out: &mut [f64]| {
                 plan.forward(field, bx, nonzero_rows(field, bx), s);
                 plan.multiply_in_place(&[(0, 1.0)], &mut s.spec);
                 std::mem::swap(&mut s.spec, &mut s.acc);
                 plan.inverse(by, bx, out, s);
             };
-            polonsky_keer(&window, area, force, tol, max_iter, &mut conv)
+            let kernel = self.plans.window_kernel(bx, by);
+            let sparse =
+                |delta: &[(usize, f64)], out: &mut [f64]| add_kernels(&kernel, bx, by, delta, out);
+            // A transform of the window costs about as much as adding the kernels of 8 cells
+            // per cell of its padded buffer over the window (measured on the shipped grid).
+            let budget = 8 * plan.cells() / window.len();
+            let mut ops = WindowOps {
+                conv,
+                sparse,
+                budget,
+            };
+            polonsky_keer(&window, area, force, tol, max_iter, &mut ops)
         });
         for (j, row) in p.chunks(bx).enumerate() {
             pressure[(j0 + j) * nx + i0..(j0 + j) * nx + i1].copy_from_slice(row);
         }
         (ContactSolution { approach, pressure }, iterations)
     }
+}
+
+/// The linear operators of the iteration on one window.
+struct WindowOps<C, S> {
+    /// The normal displacement of a pressure field on the window (by transforms).
+    conv: C,
+    /// Adds the displacement of the pressures `(cell, value)` (a few cells) to a field.
+    sparse: S,
+    /// The most cells for which `sparse` costs less than `conv`.
+    budget: usize,
 }
 
 /// The load-controlled conjugate-gradient iteration on one window: `relief` (m, infinite
@@ -99,13 +120,22 @@ impl HalfSpace {
 /// cells, in the order of the cells, and the sums over the whole window skip the cells of
 /// zero pressure, which add nothing: the same sums, term for term, as looping over every
 /// cell and testing each, without the serial chain over the cells outside the contact.
+///
+/// Each iteration transforms the conjugate direction `t` (`r = K * t`); the displacement of
+/// the next pressure is transformed only when the step changed many cells: the new pressure
+/// is `scale (p - tau t + delta)`, with `delta` non-zero only where the step was cut off at
+/// zero or a free cell was brought into the contact (none once the contact has settled), so
+/// its displacement is `scale (uz - tau r + K * delta)`, the last term summed directly over
+/// those few cells. The same iterates up to rounding: on the speed benchmark's contacts and
+/// forty random ones, the same iterations, fields within 2e-18 m of transforming every time
+/// and the same observations to the bit.
 fn polonsky_keer(
     relief: &[f64],
     area: f64,
     force: f64,
     tol: f64,
     max_iter: usize,
-    conv: &mut impl FnMut(&[f64], &mut [f64]),
+    ops: &mut WindowOps<impl FnMut(&[f64], &mut [f64]), impl FnMut(&[(usize, f64)], &mut [f64])>,
 ) -> (f64, Vec<f64>, usize) {
     let n = relief.len();
     let covered: Vec<bool> = relief.iter().map(|h| h.is_finite()).collect();
@@ -123,23 +153,31 @@ fn polonsky_keer(
     let mut r = vec![0.0; n];
     // The contact: the cells of positive pressure, in order.
     let mut active = Vec::with_capacity(n);
-    let contact = |p: &[f64], active: &mut Vec<usize>| {
+    let cells = |p: &[f64], active: &mut Vec<usize>, pick: fn(f64) -> bool| {
         active.resize(p.len(), 0);
         let mut len = 0;
         for (i, &v) in p.iter().enumerate() {
             active[len] = i;
-            len += usize::from(v > 0.0);
+            len += usize::from(pick(v));
         }
         active.truncate(len);
     };
+    let contact = |p: &[f64], active: &mut Vec<usize>| cells(p, active, |v| v > 0.0);
     contact(&p, &mut active);
     let mut g_old_norm = 1.0;
     let mut conj = false;
     let mut approach = 0.0;
     let mut iterations = 0;
+    // Whether `uz` holds the displacement of `p` already (updated at the end of the previous
+    // iteration), and the pressure steps off the linear one.
+    let mut uz_known = false;
+    let mut delta: Vec<(usize, f64)> = Vec::new();
+    let mut corr = vec![0.0; n];
     for it in 0..max_iter {
         iterations = it + 1;
-        conv(&p, &mut uz);
+        if !uz_known {
+            (ops.conv)(&p, &mut uz);
+        }
         // Gap without the approach; its mean over the contact is the approach itself.
         for ((g, &u), &h) in g.iter_mut().zip(&uz).zip(&h_fin) {
             *g = u + h;
@@ -162,7 +200,7 @@ fn polonsky_keer(
             *t = if p > 0.0 { g + beta * *t } else { 0.0 };
         }
         g_old_norm = g_norm.max(1e-300);
-        conv(&t, &mut r);
+        (ops.conv)(&t, &mut r);
         let mut rs = 0.0;
         for &i in &active {
             rs += r[i];
@@ -175,17 +213,26 @@ fn polonsky_keer(
         }
         let tau = if den.abs() > 0.0 { num / den } else { 0.0 };
         let mut overlap = false;
+        delta.clear();
         for i in 0..n {
+            // The linear step, whose displacement is `uz - tau r`.
+            let q = p[i] - tau * t[i];
             if p[i] > 0.0 {
-                p[i] = (p[i] - tau * t[i]).max(0.0);
+                p[i] = q.max(0.0);
             } else if covered[i] && g[i] < 0.0 {
                 // Penetrating a free cell: bring it into the contact.
                 p[i] = -tau * g[i];
                 overlap = true;
             }
+            let d = p[i] - q;
+            if d != 0.0 {
+                delta.push((i, d));
+            }
         }
         conj = !overlap;
-        contact(&p, &mut active);
+        // The total load: the sum over the cells of non-zero pressure (a cell brought in with
+        // a negative step would be negative).
+        cells(&p, &mut active, |v| v != 0.0);
         let mut total = 0.0;
         for &i in &active {
             total += p[i];
@@ -205,6 +252,54 @@ fn polonsky_keer(
         if err * area <= tol * force * approach.abs().max(1e-9) && it > 0 {
             break;
         }
+        // The next displacement by linearity, `scale (uz - tau r + K * delta)`, when the
+        // cells off the linear step are few enough for the sum over them to cost less than
+        // a transform.
+        uz_known = delta.len() <= ops.budget;
+        if uz_known {
+            corr.fill(0.0);
+            (ops.sparse)(&delta, &mut corr);
+            for ((u, &r), &c) in uz.iter_mut().zip(&r).zip(&corr) {
+                *u = scale * ((*u - tau * r) + c);
+            }
+        }
     }
     (approach, p, iterations)
+}
+
+/// `out += sum_j d_j K(. - j)` on a `bx x by` window for the cells and values `(j, d_j)` of
+/// `delta`, with `kernel` the window's kernel at every offset ([`super::conv::ConvPlans::window_kernel`]).
+fn add_kernels(kernel: &[f64], bx: usize, by: usize, delta: &[(usize, f64)], out: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { add_kernels_avx2(kernel, bx, by, delta, out) };
+    }
+    add_kernels_generic(kernel, bx, by, delta, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn add_kernels_avx2(kernel: &[f64], bx: usize, by: usize, delta: &[(usize, f64)], out: &mut [f64]) {
+    add_kernels_generic(kernel, bx, by, delta, out)
+}
+
+#[inline(always)]
+fn add_kernels_generic(
+    kernel: &[f64],
+    bx: usize,
+    by: usize,
+    delta: &[(usize, f64)],
+    out: &mut [f64],
+) {
+    let wk = 2 * bx - 1;
+    for &(j, d) in delta {
+        let (jy, jx) = (j / bx, j % bx);
+        for (iy, row) in out.chunks_exact_mut(bx).enumerate() {
+            let k = &kernel[(iy + by - 1 - jy) * wk + (bx - 1 - jx)..][..bx];
+            for (o, &kv) in row.iter_mut().zip(k) {
+                *o += d * kv;
+            }
+        }
+    }
 }
