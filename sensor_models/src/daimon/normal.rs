@@ -21,19 +21,36 @@ use rand_distr::StandardNormal;
 #[inline(always)]
 pub(super) fn fill_standard_normal(rng: &mut ChaCha8Rng, out: &mut [f32]) {
     let mut words = Words::new(rng);
-    for v in out.iter_mut() {
-        let bits = words.peek_u64();
-        let i = (bits & 0xff) as usize;
-        // `(bits >> 12).into_float_with_exponent(1) - 3.0`: a uniform in [-1, 1).
-        let u = f64::from_bits((bits >> 12) | (1024u64 << 52)) - 3.0;
-        let x = u * ZIG_NORM_X[i];
-        *v = if x.abs() < ZIG_NORM_X[i + 1] {
-            words.skip_u64();
-            x as f32
+    let mut k = 0;
+    while k < out.len() {
+        // The common case over the words left in the block, with the block's position in a
+        // local (the slow path and the refill take the reader by reference).
+        let mut next = words.next;
+        let buf = &words.buf;
+        while k < out.len() && next + 2 <= BLOCK {
+            let bits = u64::from(buf[next]) | (u64::from(buf[next + 1]) << 32);
+            let i = (bits & 0xff) as usize;
+            // `(bits >> 12).into_float_with_exponent(1) - 3.0`: a uniform in [-1, 1).
+            let u = f64::from_bits((bits >> 12) | (1024u64 << 52)) - 3.0;
+            let x = u * ZIG_NORM_X[i];
+            if x.abs() >= ZIG_NORM_X[i + 1] {
+                break;
+            }
+            out[k] = x as f32;
+            next += 2;
+            k += 1;
+        }
+        words.next = next;
+        if k == out.len() {
+            break;
+        }
+        if next + 2 > BLOCK {
+            words.refill();
         } else {
             // The wedge or the tail: `rand_distr` from this word on.
-            words.sample(StandardNormal)
-        };
+            out[k] = words.sample(StandardNormal);
+            k += 1;
+        }
     }
     words.finish();
 }

@@ -151,19 +151,9 @@ fn polonsky_keer(
     let mut g = vec![0.0; n];
     let mut uz = vec![0.0; n];
     let mut r = vec![0.0; n];
-    // The contact: the cells of positive pressure, in order.
-    let mut active = Vec::with_capacity(n);
-    let cells = |p: &[f64], active: &mut Vec<usize>, pick: fn(f64) -> bool| {
-        active.resize(p.len(), 0);
-        let mut len = 0;
-        for (i, &v) in p.iter().enumerate() {
-            active[len] = i;
-            len += usize::from(pick(v));
-        }
-        active.truncate(len);
-    };
-    let contact = |p: &[f64], active: &mut Vec<usize>| cells(p, active, |v| v > 0.0);
-    contact(&p, &mut active);
+    // The contact: the cells of positive pressure, in order; and those of non-zero pressure.
+    let mut active: Vec<usize> = (0..n).filter(|&i| p[i] > 0.0).collect();
+    let mut nonzero = vec![0; n];
     let mut g_old_norm = 1.0;
     let mut conj = false;
     let mut approach = 0.0;
@@ -179,16 +169,13 @@ fn polonsky_keer(
             (ops.conv)(&p, &mut uz);
         }
         // Gap without the approach; its mean over the contact is the approach itself.
-        for ((g, &u), &h) in g.iter_mut().zip(&uz).zip(&h_fin) {
-            *g = u + h;
-        }
         let mut sum = 0.0;
         for &i in &active {
-            sum += g[i];
+            sum += uz[i] + h_fin[i];
         }
         approach = sum / active.len().max(1) as f64;
-        for g in g.iter_mut() {
-            *g -= approach;
+        for ((g, &u), &h) in g.iter_mut().zip(&uz).zip(&h_fin) {
+            *g = (u + h) - approach;
         }
         let mut g_norm = 0.0;
         for &i in &active {
@@ -214,6 +201,7 @@ fn polonsky_keer(
         let tau = if den.abs() > 0.0 { num / den } else { 0.0 };
         let mut overlap = false;
         delta.clear();
+        let mut nonzeros = 0;
         for i in 0..n {
             // The linear step, whose displacement is `uz - tau r`.
             let q = p[i] - tau * t[i];
@@ -228,13 +216,15 @@ fn polonsky_keer(
             if d != 0.0 {
                 delta.push((i, d));
             }
+            nonzero[nonzeros] = i;
+            nonzeros += usize::from(p[i] != 0.0);
         }
+        let nonzero = &nonzero[..nonzeros];
         conj = !overlap;
         // The total load: the sum over the cells of non-zero pressure (a cell brought in with
         // a negative step would be negative).
-        cells(&p, &mut active, |v| v != 0.0);
         let mut total = 0.0;
-        for &i in &active {
+        for &i in nonzero {
             total += p[i];
         }
         let total = total * area;
@@ -242,8 +232,11 @@ fn polonsky_keer(
             break;
         }
         let scale = force / total;
-        p.iter_mut().for_each(|v| *v *= scale);
-        contact(&p, &mut active);
+        for &i in nonzero {
+            p[i] *= scale;
+        }
+        active.clear();
+        active.extend(nonzero.iter().copied().filter(|&i| p[i] > 0.0));
         // Complementarity error: pressure times gap, relative to the load times approach.
         let mut err = 0.0;
         for &i in &active {
