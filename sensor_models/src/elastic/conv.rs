@@ -130,15 +130,21 @@ impl ConvPlan {
         s: &mut ConvScratch,
     ) {
         let (px, py, hx) = (self.px, self.py, self.half_len());
-        s.spec.clear();
+        // Every entry of the spectrum is written below: the rows' transforms, zero elsewhere.
         s.spec.resize(hx * py, Complex64::default());
+        for col in s.spec.chunks_exact_mut(py) {
+            col[..rows.0].fill(Complex64::default());
+            col[rows.1.max(rows.0)..].fill(Complex64::default());
+        }
         s.real.resize(px, 0.0);
         s.half.resize(hx, Complex64::default());
+        s.fft
+            .resize(self.r2c.get_scratch_len(), Complex64::default());
         for j in rows.0..rows.1 {
             s.real[..stride].copy_from_slice(&field[j * stride..(j + 1) * stride]);
             s.real[stride..].fill(0.0);
             self.r2c
-                .process(&mut s.real, &mut s.half)
+                .process_with_scratch(&mut s.real, &mut s.half, &mut s.fft)
                 .expect("buffer lengths match the plan");
             for (kx, v) in s.half.iter().enumerate() {
                 s.spec[kx * py + j] = *v;
@@ -269,6 +275,8 @@ impl ConvPlan {
         self.col_inv.process_with_scratch(&mut s.acc, &mut s.fft);
         s.real.resize(px, 0.0);
         s.half.resize(hx, Complex64::default());
+        s.fft
+            .resize(self.c2r.get_scratch_len(), Complex64::default());
         let scale = 1.0 / (px * py) as f64;
         for j in 0..rows {
             for (kx, v) in s.half.iter_mut().enumerate() {
@@ -279,7 +287,7 @@ impl ConvPlan {
             s.half[0].im = 0.0;
             s.half[hx - 1].im = 0.0;
             self.c2r
-                .process(&mut s.half, &mut s.real)
+                .process_with_scratch(&mut s.half, &mut s.real, &mut s.fft)
                 .expect("buffer lengths match the plan");
             for (o, v) in out[j * cols..(j + 1) * cols].iter_mut().zip(&s.real) {
                 *o = v * scale;
