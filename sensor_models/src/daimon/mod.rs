@@ -15,12 +15,26 @@
 //! through the rigid body), and the camera and the vendor's reconstruction add blur, spatially
 //! correlated depth and shear errors, and depth quantization.
 //!
-//! Cost (`examples/daimon_frames.rs` times it): the contact solve iterates on the box of the
-//! solver grid that the indentor covers, with FFTs sized to that box; the displacement field
-//! of the whole grid takes one real-to-complex transform of the pressure (the traction is a
-//! multiple of it) and one inverse per field; the camera's convolutions are vectorized. The
-//! arithmetic is the straightforward path's up to the rounding of the transforms, which a
-//! test (`tests.rs`, against `reference.rs`) pins to well within the quantization step.
+//! Cost (`examples/daimon_frames.rs` times it, `DAIMON_STAGES=1` stage by stage): a frame
+//! without contact is the camera's noise alone, about a third of a millisecond on one core:
+//! some 48,000 standard normal draws for three 127 x 127 white fields (the ziggurat's common
+//! case inline, on words read from the stream a block at a time; generating the words is
+//! some 40 % of it), their separable blur and bilinear interpolation into three correlated
+//! fields, then the quantization and the interleaving into the image (together some 30 % of
+//! a frame with contact). Contact adds, in shares of the cylinder's frame (the costliest of
+//! the benchmark contacts): the contact solve (37 %), whose 10-15 iterations each transform
+//! the conjugate direction on the FFT box over the indentor's footprint, while the
+//! displacement of the next pressure follows by linearity from the two of the iteration
+//! plus a direct sum over the few cells the step cut off or brought in (a transform only
+//! while the contact is still settling); the camera's blur of the three fields (12 %); the
+//! whole grid's displacement, one real-to-complex transform of the pressure and one inverse
+//! per field (11 %); the resampling to 224 x 224 and the re-clamp to the indentor's relief,
+//! traced a row at a time (10 %). The
+//! convolutions are vectorized, and compiled for AVX2 where the CPU has it. The arithmetic
+//! is the straightforward path's up to the rounding of the transforms and of the linear
+//! update, which a test (`tests.rs`, against `reference.rs`) pins to well within the
+//! quantization step; the camera's blur, noise and quantization are the reference's to the
+//! bit.
 
 use std::path::Path;
 
@@ -37,6 +51,7 @@ use crate::traction::traction_per_pressure;
 
 mod camera;
 mod composite;
+mod normal;
 
 use camera::{CameraScratch, blur_mm, correlated_noise, gaussian_taps};
 pub use composite::{COMPOSITE_SHAPE, composite};
@@ -249,18 +264,24 @@ impl Daimon {
         let approach = solved.approach;
         let scale = coarse.nx as f64 / out.nx as f64;
         let depth = &mut f.depth;
-        for j in 0..out.ny {
+        let xs: Vec<f64> = (0..out.nx).map(|i| out.x(i)).collect();
+        // Per output column, its coarse column.
+        let cols: Vec<usize> = (0..out.nx)
+            .map(|i| (((i as f64 + 0.5) * scale) as usize).min(coarse.nx - 1))
+            .collect();
+        let mut relief_row = vec![0.0; out.nx];
+        for (j, depth) in depth.chunks_exact_mut(out.nx).enumerate() {
             let cj = ((j as f64 + 0.5) * scale) as usize;
             let row = &touching[cj.min(coarse.ny - 1) * coarse.nx..][..coarse.nx];
-            if !row.iter().any(|&t| t) {
+            // The run of output columns over touching coarse cells (in order, as `cols` is).
+            let Some(i0) = cols.iter().position(|&c| row[c]) else {
                 continue;
-            }
-            let y = out.y(j);
-            for i in 0..out.nx {
-                let ci = ((i as f64 + 0.5) * scale) as usize;
-                if row[ci.min(coarse.nx - 1)] {
-                    let k = j * out.nx + i;
-                    depth[k] = depth[k].max(approach - relief.at(out.x(i), y));
+            };
+            let i1 = cols.iter().rposition(|&c| row[c]).map_or(i0, |i| i + 1);
+            relief.at_row(&xs[i0..i1], out.y(j), &mut relief_row[i0..i1]);
+            for i in i0..i1 {
+                if row[cols[i]] {
+                    depth[i] = depth[i].max(approach - relief_row[i]);
                 }
             }
         }
@@ -334,37 +355,42 @@ impl Daimon {
                 }
             }
         }
-        let step = p.depth_step_mm as f32;
         // The reconstruction's errors: one correlated field per channel, drawn in the order
-        // depth, shear x, shear y, each added to its channel.
+        // depth, shear x, shear y.
         let px_mm = p.width * 1e3 / n as f64;
         let sigma_px = 0.5 * p.noise_correlation_mm / px_mm;
         let mut noise = std::mem::take(&mut s.noise);
-        noise.resize(n * n, 0.0);
-        correlated_noise(n, sigma_px, rng, &mut noise, s);
-        let depth_noise = p.depth_noise_mm as f32;
-        for (v, &e) in depth.iter_mut().zip(&noise) {
-            let noisy = *v + depth_noise * e;
-            *v = if step > 0.0 {
-                camera::round(noisy / step) * step
-            } else {
-                noisy
-            };
+        noise.resize(3 * n * n, 0.0);
+        let (depth_e, shear_e) = noise.split_at_mut(n * n);
+        let (sx_e, sy_e) = shear_e.split_at_mut(n * n);
+        for e in [&mut *depth_e, &mut *sx_e, &mut *sy_e] {
+            correlated_noise(n, sigma_px, rng, e, s);
         }
-        let shear_noise = p.shear_noise_mm as f32;
-        for channel in [sx, sy] {
-            correlated_noise(n, sigma_px, rng, &mut noise, s);
-            for (v, &e) in channel.iter_mut().zip(&noise) {
-                *v += shear_noise * e;
+        // Depth: its error added, then quantized.
+        let step = p.depth_step_mm as f32;
+        let depth_noise = p.depth_noise_mm as f32;
+        if step > 0.0 {
+            for (v, &e) in depth.iter_mut().zip(&*depth_e) {
+                *v = camera::round((*v + depth_noise * e) / step) * step;
+            }
+        } else {
+            for (v, &e) in depth.iter_mut().zip(&*depth_e) {
+                *v += depth_noise * e;
             }
         }
+        // Shear: its errors added as the channels are interleaved into the image.
+        let shear_noise = p.shear_noise_mm as f32;
+        let mut image = Vec::with_capacity(3 * n * n);
+        image.extend(
+            depth
+                .iter()
+                .zip(sx.iter().zip(&*sx_e))
+                .zip(sy.iter().zip(&*sy_e))
+                .flat_map(|((&d, (&x, &ex)), (&y, &ey))| {
+                    [d, x + shear_noise * ex, y + shear_noise * ey]
+                }),
+        );
         s.noise = noise;
-        let mut image = vec![0.0f32; n * n * 3];
-        let (depth, shear) = channels.split_at(n * n);
-        let (sx, sy) = shear.split_at(n * n);
-        for (k, px) in image.chunks_exact_mut(3).enumerate() {
-            px.copy_from_slice(&[depth[k], sx[k], sy[k]]);
-        }
         DaimonObservation { image }
     }
 

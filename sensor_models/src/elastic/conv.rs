@@ -111,6 +111,11 @@ impl ConvPlan {
         plan
     }
 
+    /// Cells of the padded buffer.
+    pub(super) fn cells(&self) -> usize {
+        self.px * self.py
+    }
+
     fn half_len(&self) -> usize {
         self.px / 2 + 1
     }
@@ -125,15 +130,21 @@ impl ConvPlan {
         s: &mut ConvScratch,
     ) {
         let (px, py, hx) = (self.px, self.py, self.half_len());
-        s.spec.clear();
+        // Every entry of the spectrum is written below: the rows' transforms, zero elsewhere.
         s.spec.resize(hx * py, Complex64::default());
+        for col in s.spec.chunks_exact_mut(py) {
+            col[..rows.0].fill(Complex64::default());
+            col[rows.1.max(rows.0)..].fill(Complex64::default());
+        }
         s.real.resize(px, 0.0);
         s.half.resize(hx, Complex64::default());
+        s.fft
+            .resize(self.r2c.get_scratch_len(), Complex64::default());
         for j in rows.0..rows.1 {
             s.real[..stride].copy_from_slice(&field[j * stride..(j + 1) * stride]);
             s.real[stride..].fill(0.0);
             self.r2c
-                .process(&mut s.real, &mut s.half)
+                .process_with_scratch(&mut s.real, &mut s.half, &mut s.fft)
                 .expect("buffer lengths match the plan");
             for (kx, v) in s.half.iter().enumerate() {
                 s.spec[kx * py + j] = *v;
@@ -159,19 +170,31 @@ impl ConvPlan {
 
     /// Sets `acc` to `load * sum(factor * spectrum(kernel))` over the `(kernel, factor)` of
     /// `terms`, all on the one `load` spectrum: the kernels combined first, then one complex
-    /// product per frequency (compiled for AVX2 too, as the camera is).
+    /// product per frequency, in one pass over the spectra (compiled for AVX2 too, as the
+    /// camera is).
     pub(super) fn multiply_one(
         &self,
         terms: &[(usize, f64)],
         load: &[Complex64],
         acc: &mut Vec<Complex64>,
     ) {
+        acc.resize(load.len(), Complex64::default());
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2, checked just above.
-            return unsafe { self.multiply_one_avx2(terms, load, acc) };
+            return unsafe { self.multiply_one_avx2(terms, Some(load), acc) };
         }
-        self.multiply_one_generic(terms, load, acc)
+        self.multiply_one_generic(terms, Some(load), acc)
+    }
+
+    /// [`ConvPlan::multiply_one`] with the product written over the load spectrum `spec`.
+    pub(super) fn multiply_in_place(&self, terms: &[(usize, f64)], spec: &mut [Complex64]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { self.multiply_one_avx2(terms, None, spec) };
+        }
+        self.multiply_one_generic(terms, None, spec)
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -179,31 +202,61 @@ impl ConvPlan {
     fn multiply_one_avx2(
         &self,
         terms: &[(usize, f64)],
-        load: &[Complex64],
-        acc: &mut Vec<Complex64>,
+        load: Option<&[Complex64]>,
+        acc: &mut [Complex64],
     ) {
         self.multiply_one_generic(terms, load, acc)
     }
 
+    /// `acc = load * sum(factor * kernel)` per frequency, with `load` the old `acc` when
+    /// `None`: the kernel terms summed in order from the first, then one complex product.
     #[inline(always)]
     fn multiply_one_generic(
         &self,
         terms: &[(usize, f64)],
-        load: &[Complex64],
-        acc: &mut Vec<Complex64>,
+        load: Option<&[Complex64]>,
+        acc: &mut [Complex64],
     ) {
-        acc.resize(load.len(), Complex64::default());
-        let (k0, f0) = (self.kernel(terms[0].0), terms[0].1);
-        for (a, k) in acc.iter_mut().zip(k0) {
-            *a = k * f0;
-        }
-        for &(kernel, factor) in &terms[1..] {
-            for (a, k) in acc.iter_mut().zip(self.kernel(kernel)) {
-                *a += k * factor;
+        let product = |a: &mut Complex64, k: Complex64, v: Complex64| {
+            let mut x = k;
+            x *= v;
+            *a = x;
+        };
+        match (terms, load) {
+            (&[(k0, f0)], Some(load)) => {
+                for ((a, &k), &v) in acc.iter_mut().zip(self.kernel(k0)).zip(load) {
+                    product(a, k * f0, v);
+                }
             }
-        }
-        for (a, v) in acc.iter_mut().zip(load) {
-            *a *= v;
+            (&[(k0, f0)], None) => {
+                for (a, &k) in acc.iter_mut().zip(self.kernel(k0)) {
+                    let v = *a;
+                    product(a, k * f0, v);
+                }
+            }
+            (&[(k0, f0), (k1, f1), (k2, f2)], Some(load)) => {
+                let (k0, k1, k2) = (self.kernel(k0), self.kernel(k1), self.kernel(k2));
+                for ((((a, &k0), &k1), &k2), &v) in acc.iter_mut().zip(k0).zip(k1).zip(k2).zip(load)
+                {
+                    let mut k = k0 * f0;
+                    k += k1 * f1;
+                    k += k2 * f2;
+                    product(a, k, v);
+                }
+            }
+            _ => {
+                let (k0, f0) = (self.kernel(terms[0].0), terms[0].1);
+                let mut sum: Vec<Complex64> = k0.iter().map(|&k| k * f0).collect();
+                for &(kernel, factor) in &terms[1..] {
+                    for (a, &k) in sum.iter_mut().zip(self.kernel(kernel)) {
+                        *a += k * factor;
+                    }
+                }
+                for (i, (a, k)) in acc.iter_mut().zip(sum).enumerate() {
+                    let v = load.map_or(*a, |l| l[i]);
+                    product(a, k, v);
+                }
+            }
         }
     }
 
@@ -222,6 +275,8 @@ impl ConvPlan {
         self.col_inv.process_with_scratch(&mut s.acc, &mut s.fft);
         s.real.resize(px, 0.0);
         s.half.resize(hx, Complex64::default());
+        s.fft
+            .resize(self.c2r.get_scratch_len(), Complex64::default());
         let scale = 1.0 / (px * py) as f64;
         for j in 0..rows {
             for (kx, v) in s.half.iter_mut().enumerate() {
@@ -232,7 +287,7 @@ impl ConvPlan {
             s.half[0].im = 0.0;
             s.half[hx - 1].im = 0.0;
             self.c2r
-                .process(&mut s.half, &mut s.real)
+                .process_with_scratch(&mut s.half, &mut s.real, &mut s.fft)
                 .expect("buffer lengths match the plan");
             for (o, v) in out[j * cols..(j + 1) * cols].iter_mut().zip(&s.real) {
                 *o = v * scale;
@@ -262,6 +317,23 @@ impl ConvPlans {
     #[cfg(test)]
     pub(super) fn spatial(&self) -> &[Vec<f64>] {
         &self.spatial
+    }
+
+    /// The normal kernel at every offset a `bx x by` window needs, row-major
+    /// `(2 by - 1) x (2 bx - 1)`, offset (0, 0) at row `by - 1`, column `bx - 1`.
+    pub(super) fn window_kernel(&self, bx: usize, by: usize) -> Vec<f64> {
+        let (nx, ny) = self.grid;
+        let (w, h) = (2 * nx as i64, 2 * ny as i64);
+        let wk = 2 * bx - 1;
+        let mut kernel = vec![0.0; (2 * by - 1) * wk];
+        for (r, row) in kernel.chunks_exact_mut(wk).enumerate() {
+            let sy = (r as i64 - (by as i64 - 1)).rem_euclid(h) as usize;
+            for (c, v) in row.iter_mut().enumerate() {
+                let sx = (c as i64 - (bx as i64 - 1)).rem_euclid(w) as usize;
+                *v = self.spatial[0][sy * w as usize + sx];
+            }
+        }
+        kernel
     }
 
     /// The plan for the whole grid (`2 nx x 2 ny`), with every kernel.

@@ -76,12 +76,24 @@ impl HalfSpace {
         let plan = self.plans.window(bx, by);
         let area = self.grid.cell_area();
         let (approach, p, iterations) = with_scratch(|s| {
-            let mut conv = |field: &[f64], out: &mut [f64]| {
+            let conv = |field: &[f64], out: &mut [f64]| {
                 plan.forward(field, bx, nonzero_rows(field, bx), s);
-                plan.multiply_one(&[(0, 1.0)], &s.spec, &mut s.acc);
+                plan.multiply_in_place(&[(0, 1.0)], &mut s.spec);
+                std::mem::swap(&mut s.spec, &mut s.acc);
                 plan.inverse(by, bx, out, s);
             };
-            polonsky_keer(&window, area, force, tol, max_iter, &mut conv)
+            let kernel = self.plans.window_kernel(bx, by);
+            let sparse =
+                |delta: &[(usize, f64)], out: &mut [f64]| add_kernels(&kernel, bx, by, delta, out);
+            // A transform of the window costs about as much as adding the kernels of 8 cells
+            // per cell of its padded buffer over the window (measured on the shipped grid).
+            let budget = 8 * plan.cells() / window.len();
+            let mut ops = WindowOps {
+                conv,
+                sparse,
+                budget,
+            };
+            polonsky_keer(&window, area, force, tol, max_iter, &mut ops)
         });
         for (j, row) in p.chunks(bx).enumerate() {
             pressure[(j0 + j) * nx + i0..(j0 + j) * nx + i1].copy_from_slice(row);
@@ -90,16 +102,40 @@ impl HalfSpace {
     }
 }
 
+/// The linear operators of the iteration on one window.
+struct WindowOps<C, S> {
+    /// The normal displacement of a pressure field on the window (by transforms).
+    conv: C,
+    /// Adds the displacement of the pressures `(cell, value)` (a few cells) to a field.
+    sparse: S,
+    /// The most cells for which `sparse` costs less than `conv`.
+    budget: usize,
+}
+
 /// The load-controlled conjugate-gradient iteration on one window: `relief` (m, infinite
 /// where uncovered) on cells of `area` (m^2), `conv` the normal displacement of a pressure
 /// field on the window. Returns the approach, the pressure and the iterations used.
+///
+/// The sums over the contact (the cells of positive pressure) run over the list of its
+/// cells, in the order of the cells, and the sums over the whole window skip the cells of
+/// zero pressure, which add nothing: the same sums, term for term, as looping over every
+/// cell and testing each, without the serial chain over the cells outside the contact.
+///
+/// Each iteration transforms the conjugate direction `t` (`r = K * t`); the displacement of
+/// the next pressure is transformed only when the step changed many cells: the new pressure
+/// is `scale (p - tau t + delta)`, with `delta` non-zero only where the step was cut off at
+/// zero or a free cell was brought into the contact (none once the contact has settled), so
+/// its displacement is `scale (uz - tau r + K * delta)`, the last term summed directly over
+/// those few cells. The same iterates up to rounding: on the speed benchmark's contacts and
+/// forty random ones, the same iterations, fields within 2e-18 m of transforming every time
+/// and the same observations to the bit.
 fn polonsky_keer(
     relief: &[f64],
     area: f64,
     force: f64,
     tol: f64,
     max_iter: usize,
-    conv: &mut impl FnMut(&[f64], &mut [f64]),
+    ops: &mut WindowOps<impl FnMut(&[f64], &mut [f64]), impl FnMut(&[(usize, f64)], &mut [f64])>,
 ) -> (f64, Vec<f64>, usize) {
     let n = relief.len();
     let covered: Vec<bool> = relief.iter().map(|h| h.is_finite()).collect();
@@ -115,82 +151,148 @@ fn polonsky_keer(
     let mut g = vec![0.0; n];
     let mut uz = vec![0.0; n];
     let mut r = vec![0.0; n];
+    // The contact: the cells of positive pressure, in order; and those of non-zero pressure.
+    let mut active: Vec<usize> = (0..n).filter(|&i| p[i] > 0.0).collect();
+    let mut nonzero = vec![0; n];
     let mut g_old_norm = 1.0;
     let mut conj = false;
     let mut approach = 0.0;
     let mut iterations = 0;
+    // Whether `uz` holds the displacement of `p` already (updated at the end of the previous
+    // iteration), and the pressure steps off the linear one.
+    let mut uz_known = false;
+    let mut delta: Vec<(usize, f64)> = Vec::new();
+    let mut corr = vec![0.0; n];
     for it in 0..max_iter {
         iterations = it + 1;
-        conv(&p, &mut uz);
+        if !uz_known {
+            (ops.conv)(&p, &mut uz);
+        }
         // Gap without the approach; its mean over the contact is the approach itself.
-        let (mut sum, mut cnt) = (0.0, 0usize);
-        for i in 0..n {
-            g[i] = uz[i] + h_fin[i];
-            if p[i] > 0.0 {
-                sum += g[i];
-                cnt += 1;
-            }
+        let mut sum = 0.0;
+        for &i in &active {
+            sum += uz[i] + h_fin[i];
         }
-        approach = sum / cnt.max(1) as f64;
+        approach = sum / active.len().max(1) as f64;
+        for ((g, &u), &h) in g.iter_mut().zip(&uz).zip(&h_fin) {
+            *g = (u + h) - approach;
+        }
         let mut g_norm = 0.0;
-        for i in 0..n {
-            g[i] -= approach;
-            if p[i] > 0.0 {
-                g_norm += g[i] * g[i];
-            }
+        for &i in &active {
+            g_norm += g[i] * g[i];
         }
-        for i in 0..n {
-            t[i] = if p[i] > 0.0 {
-                g[i] + if conj { g_norm / g_old_norm } else { 0.0 } * t[i]
-            } else {
-                0.0
-            };
+        // The conjugate direction: on the contact, zero elsewhere.
+        let beta = if conj { g_norm / g_old_norm } else { 0.0 };
+        for ((t, &g), &p) in t.iter_mut().zip(&g).zip(&p) {
+            *t = if p > 0.0 { g + beta * *t } else { 0.0 };
         }
         g_old_norm = g_norm.max(1e-300);
-        conv(&t, &mut r);
-        let (mut rs, mut rc) = (0.0, 0usize);
-        for i in 0..n {
-            if p[i] > 0.0 {
-                rs += r[i];
-                rc += 1;
-            }
+        (ops.conv)(&t, &mut r);
+        let mut rs = 0.0;
+        for &i in &active {
+            rs += r[i];
         }
-        let rmean = rs / rc.max(1) as f64;
+        let rmean = rs / active.len().max(1) as f64;
         let (mut num, mut den) = (0.0, 0.0);
-        for i in 0..n {
-            r[i] -= rmean;
-            if p[i] > 0.0 {
-                num += g[i] * t[i];
-                den += r[i] * t[i];
-            }
+        for &i in &active {
+            num += g[i] * t[i];
+            den += (r[i] - rmean) * t[i];
         }
         let tau = if den.abs() > 0.0 { num / den } else { 0.0 };
         let mut overlap = false;
+        delta.clear();
+        let mut nonzeros = 0;
         for i in 0..n {
+            // The linear step, whose displacement is `uz - tau r`.
+            let q = p[i] - tau * t[i];
             if p[i] > 0.0 {
-                p[i] = (p[i] - tau * t[i]).max(0.0);
+                p[i] = q.max(0.0);
             } else if covered[i] && g[i] < 0.0 {
                 // Penetrating a free cell: bring it into the contact.
                 p[i] = -tau * g[i];
                 overlap = true;
             }
+            let d = p[i] - q;
+            if d != 0.0 {
+                delta.push((i, d));
+            }
+            nonzero[nonzeros] = i;
+            nonzeros += usize::from(p[i] != 0.0);
         }
+        let nonzero = &nonzero[..nonzeros];
         conj = !overlap;
-        let total: f64 = p.iter().sum::<f64>() * area;
+        // The total load: the sum over the cells of non-zero pressure (a cell brought in with
+        // a negative step would be negative).
+        let mut total = 0.0;
+        for &i in nonzero {
+            total += p[i];
+        }
+        let total = total * area;
         if total <= 0.0 {
             break;
         }
         let scale = force / total;
-        p.iter_mut().for_each(|v| *v *= scale);
+        for &i in nonzero {
+            p[i] *= scale;
+        }
+        active.clear();
+        active.extend(nonzero.iter().copied().filter(|&i| p[i] > 0.0));
         // Complementarity error: pressure times gap, relative to the load times approach.
-        let err: f64 = (0..n)
-            .filter(|&i| p[i] > 0.0)
-            .map(|i| p[i] * g[i].abs())
-            .sum::<f64>()
-            * area;
-        if err <= tol * force * approach.abs().max(1e-9) && it > 0 {
+        let mut err = 0.0;
+        for &i in &active {
+            err += p[i] * g[i].abs();
+        }
+        if err * area <= tol * force * approach.abs().max(1e-9) && it > 0 {
             break;
+        }
+        // The next displacement by linearity, `scale (uz - tau r + K * delta)`, when the
+        // cells off the linear step are few enough for the sum over them to cost less than
+        // a transform.
+        uz_known = delta.len() <= ops.budget;
+        if uz_known {
+            corr.fill(0.0);
+            (ops.sparse)(&delta, &mut corr);
+            for ((u, &r), &c) in uz.iter_mut().zip(&r).zip(&corr) {
+                *u = scale * ((*u - tau * r) + c);
+            }
         }
     }
     (approach, p, iterations)
+}
+
+/// `out += sum_j d_j K(. - j)` on a `bx x by` window for the cells and values `(j, d_j)` of
+/// `delta`, with `kernel` the window's kernel at every offset ([`super::conv::ConvPlans::window_kernel`]).
+fn add_kernels(kernel: &[f64], bx: usize, by: usize, delta: &[(usize, f64)], out: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { add_kernels_avx2(kernel, bx, by, delta, out) };
+    }
+    add_kernels_generic(kernel, bx, by, delta, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn add_kernels_avx2(kernel: &[f64], bx: usize, by: usize, delta: &[(usize, f64)], out: &mut [f64]) {
+    add_kernels_generic(kernel, bx, by, delta, out)
+}
+
+#[inline(always)]
+fn add_kernels_generic(
+    kernel: &[f64],
+    bx: usize,
+    by: usize,
+    delta: &[(usize, f64)],
+    out: &mut [f64],
+) {
+    let wk = 2 * bx - 1;
+    for &(j, d) in delta {
+        let (jy, jx) = (j / bx, j % bx);
+        for (iy, row) in out.chunks_exact_mut(bx).enumerate() {
+            let k = &kernel[(iy + by - 1 - jy) * wk + (bx - 1 - jx)..][..bx];
+            for (o, &kv) in row.iter_mut().zip(k) {
+                *o += d * kv;
+            }
+        }
+    }
 }
