@@ -47,7 +47,7 @@ use crate::elastic::{ContactSolution, HalfSpace, HalfSpaceSolution};
 use crate::error::ParamError;
 use crate::observation::{DAIMON_SIZE, DaimonObservation, Observation, SensorKind};
 use crate::params::{Checker, SensorParams};
-use crate::traction::traction_per_pressure;
+use crate::traction::{Traction, traction_of};
 
 mod camera;
 mod composite;
@@ -244,9 +244,12 @@ impl Daimon {
             return (solved, iterations);
         }
         let p = &solved.pressure;
-        let disp = self
-            .solver
-            .displacement_of_pressure(p, traction_per_pressure(contact));
+        // A traction in proportion to the pressure (no torsion) transforms the pressure
+        // alone; a twisted contact's traction is a field of its own.
+        let disp = match traction_of(contact, self.solver.grid(), p) {
+            Traction::Proportional(c) => self.solver.displacement_of_pressure(p, c),
+            Traction::Field { qx, qy } => self.solver.displacement(p, &qx, &qy),
+        };
         let coarse = *self.solver.grid();
         let out = self.output_grid();
         let resample = Resample::new(&coarse, &out);

@@ -13,7 +13,7 @@ use crate::contact::{Contact, Grid};
 use crate::elastic::HalfSpaceSolution;
 use crate::elastic::reference::Reference;
 use crate::observation::{DAIMON_SIZE, DaimonObservation};
-use crate::traction::traction;
+use crate::traction::{Traction, traction, traction_of};
 
 /// The reference path over one model.
 pub(crate) struct ReferenceDaimon<'a> {
@@ -59,7 +59,10 @@ impl<'a> ReferenceDaimon<'a> {
             };
         }
         let p = &solution.contact.pressure;
-        let (qx, qy) = traction(contact, p);
+        let (qx, qy) = match traction_of(contact, self.model.solver.grid(), p) {
+            Traction::Proportional(_) => traction(contact, p),
+            Traction::Field { qx, qy } => (qx, qy),
+        };
         let disp = self.solver.displacement(p, &qx, &qy);
         let coarse = *self.model.solver.grid();
         let out = self.model.output_grid();

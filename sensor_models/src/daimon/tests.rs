@@ -303,6 +303,48 @@ fn composite_has_the_policy_shape_and_shows_the_contact() {
 /// Contacts that exercise every branch of the frame: point, edge and area contacts, tilted
 /// and off-centre solids, one partly off the pad, sticking and sliding tangential loads, a
 /// light touch, and none.
+#[test]
+fn a_twist_turns_the_gel_around_the_contact() {
+    // A 12 mm square pressed at 4 N, twisted counter-clockwise (seen from the object) below
+    // its torsional friction: the shear circulates about the contact's centre in the
+    // torque's sense, the depth barely changes, and the opposite torque mirrors it.
+    let m = Daimon::new(DaimonParams::builtin());
+    let pressed = Contact::pressed(
+        Shape::Cuboid {
+            half_extents: [0.006, 0.006, 0.01],
+        },
+        UnitQuaternion::identity(),
+        [0.0, 0.0],
+        4.0,
+    );
+    let (a, b) = (m.field(&pressed), m.field(&pressed.clone().with_torque(5e-3)));
+    let grid = m.output_grid();
+    let (mut around, mut radial, mut depth_change, mut depth) = (0.0, 0.0, 0.0f64, 0.0f64);
+    for j in 0..grid.ny {
+        for i in 0..grid.nx {
+            let k = j * grid.nx + i;
+            let (x, y) = (grid.x(i), grid.y(j));
+            let r = x.hypot(y);
+            if !(0.001..0.006).contains(&r) {
+                continue;
+            }
+            let (dx, dy) = (b.shear_x[k] - a.shear_x[k], b.shear_y[k] - a.shear_y[k]);
+            around += (-y * dx + x * dy) / r;
+            radial += (x * dx + y * dy) / r;
+            depth_change = depth_change.max((b.depth[k] - a.depth[k]).abs());
+            depth = depth.max(a.depth[k].abs());
+        }
+    }
+    eprintln!("around {around:e}, radial {radial:e}, depth change {depth_change:e} of {depth:e}");
+    assert!(around > 0.0, "counter-clockwise: {around}");
+    assert!(radial.abs() < 0.05 * around, "no net radial shear: {radial} vs {around}");
+    assert!(depth_change < 0.05 * depth, "{depth_change} vs {depth}");
+    let c = m.field(&pressed.with_torque(-5e-3));
+    let k = (grid.ny / 2) * grid.nx + grid.nx / 2 + grid.nx / 8;
+    let (plus, minus) = (b.shear_y[k] - a.shear_y[k], c.shear_y[k] - a.shear_y[k]);
+    assert!(plus > 0.0 && (plus + minus).abs() < 1e-3 * plus, "{plus} {minus}");
+}
+
 fn agreement_contacts() -> Vec<(&'static str, Contact)> {
     use nalgebra::Vector3;
     let id = UnitQuaternion::identity();
@@ -380,7 +422,9 @@ fn agreement_contacts() -> Vec<(&'static str, Contact)> {
             ),
         ),
         ("sliding ball", sliding),
-        ("sticking ball", sticking),
+        ("sticking ball", sticking.clone()),
+        // Twisted near its torsional friction: partial slip from the rim.
+        ("twisted ball", sticking.with_torque(2.0e-3)),
     ]
 }
 
