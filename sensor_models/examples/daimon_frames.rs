@@ -4,8 +4,8 @@
 //!
 //! `cargo run --release -p sensor_models --example daimon_frames -- [FRAMES] [CONTACT]`:
 //! `FRAMES` per contact (default 300); `CONTACT` one of none, small_ball_3N, cylinder_3N,
-//! square_3N (`sensor_models::speed_contacts`), or all
-//! (the default: the four, one after the other). With `DAIMON_STAGES=1` it also times the
+//! square_3N, square_3N_twisted (`sensor_models::speed_contacts`), or all
+//! (the default: all of them, one after the other). With `DAIMON_STAGES=1` it also times the
 //! stages on their own: the contact solve (`indentation`), the public `field` and `image`.
 
 use std::time::Instant;

@@ -3,7 +3,7 @@
 //!
 //! `cargo run --release -p sensor_models --example eflesh_frames -- [FRAMES] [CONTACT]`:
 //! `FRAMES` per contact (default 3000); `CONTACT` one of none, small_ball_3N, cylinder_3N,
-//! square_3N (`sensor_models::speed_contacts`), shear, or all (the default: the five, one after the other).
+//! square_3N, square_3N_twisted (`sensor_models::speed_contacts`), shear, or all (the default: all of them, one after the other).
 
 use std::time::Instant;
 
@@ -13,7 +13,7 @@ use sensor_models::{Contact, EFlesh, EFleshParams, SensorParams, speed_contacts}
 
 mod common;
 
-/// The bench's four contacts (`sensor_models::speed_contacts`) and the ball sliding under a
+/// The bench's contacts (`sensor_models::speed_contacts`) and the ball sliding under a
 /// tangential load.
 fn contacts() -> Vec<(&'static str, Contact)> {
     let mut all = speed_contacts();

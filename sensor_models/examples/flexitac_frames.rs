@@ -3,8 +3,8 @@
 //!
 //! `cargo run --release -p sensor_models --example flexitac_frames -- [FRAMES] [CONTACT]
 //! [PARAMS]`: `FRAMES` per contact (default 300); `CONTACT` one of none, small_ball_3N,
-//! cylinder_3N, square_3N (`sensor_models::speed_contacts`), or all (the default: the four,
-//! one after the other); `PARAMS` default (the
+//! cylinder_3N, square_3N, square_3N_twisted (`sensor_models::speed_contacts`), or all (the
+//! default: all of them, one after the other); `PARAMS` default (the
 //! shipped `flexitac.toml`) or sourced (`FlexiTacParams::sourced_board`: idle lines held
 //! low, 10 kohm, the laminate's bed, 8 subcells). Each contact is timed twice: stateless
 //! (`observe`, a fresh film every frame) and as one trajectory at 30 Hz (`observe_step`

@@ -45,7 +45,8 @@ pub struct Contact {
 /// The reference contacts every speed measurement of the models uses (the root crate's
 /// criterion bench `benches/sensor_models.rs`, the crate's timing examples): none, a point
 /// (a 4 mm ball, off-centre), an edge (a 4 mm cylinder on its side) and an area (a 12 mm
-/// square punch), 3 N each, named as the bench names them.
+/// square punch), 3 N each, and the square twisted by 8 mN m (its rim slipping in
+/// torsion), named as the bench names them.
 pub fn speed_contacts() -> Vec<(&'static str, Contact)> {
     let id = UnitQuaternion::identity();
     let side = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), std::f64::consts::FRAC_PI_2);
@@ -67,7 +68,14 @@ pub fn speed_contacts() -> Vec<(&'static str, Contact)> {
             "cylinder_3N",
             Contact::pressed(cylinder, side, [0.0, 0.0], 3.0),
         ),
-        ("square_3N", Contact::pressed(square, id, [0.0, 0.0], 3.0)),
+        (
+            "square_3N",
+            Contact::pressed(square.clone(), id, [0.0, 0.0], 3.0),
+        ),
+        (
+            "square_3N_twisted",
+            Contact::pressed(square, id, [0.0, 0.0], 3.0).with_torque(8e-3),
+        ),
     ]
 }
 

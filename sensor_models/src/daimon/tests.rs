@@ -317,7 +317,10 @@ fn a_twist_turns_the_gel_around_the_contact() {
         [0.0, 0.0],
         4.0,
     );
-    let (a, b) = (m.field(&pressed), m.field(&pressed.clone().with_torque(5e-3)));
+    let (a, b) = (
+        m.field(&pressed),
+        m.field(&pressed.clone().with_torque(5e-3)),
+    );
     let grid = m.output_grid();
     let (mut around, mut radial, mut depth_change, mut depth) = (0.0, 0.0, 0.0f64, 0.0f64);
     for j in 0..grid.ny {
@@ -337,12 +340,18 @@ fn a_twist_turns_the_gel_around_the_contact() {
     }
     eprintln!("around {around:e}, radial {radial:e}, depth change {depth_change:e} of {depth:e}");
     assert!(around > 0.0, "counter-clockwise: {around}");
-    assert!(radial.abs() < 0.05 * around, "no net radial shear: {radial} vs {around}");
+    assert!(
+        radial.abs() < 0.05 * around,
+        "no net radial shear: {radial} vs {around}"
+    );
     assert!(depth_change < 0.05 * depth, "{depth_change} vs {depth}");
     let c = m.field(&pressed.with_torque(-5e-3));
     let k = (grid.ny / 2) * grid.nx + grid.nx / 2 + grid.nx / 8;
     let (plus, minus) = (b.shear_y[k] - a.shear_y[k], c.shear_y[k] - a.shear_y[k]);
-    assert!(plus > 0.0 && (plus + minus).abs() < 1e-3 * plus, "{plus} {minus}");
+    assert!(
+        plus > 0.0 && (plus + minus).abs() < 1e-3 * plus,
+        "{plus} {minus}"
+    );
 }
 
 fn agreement_contacts() -> Vec<(&'static str, Contact)> {
