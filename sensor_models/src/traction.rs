@@ -86,76 +86,116 @@ pub fn traction_of(contact: &Contact, grid: &Grid, p: &[f64]) -> Traction {
         return Traction::Proportional(c);
     }
     debug_assert_eq!(p.len(), grid.len());
-    let area = grid.cell_area();
     // The pressure centre, and each loaded cell's lever arm from it.
     let (mut x0, mut y0) = (0.0, 0.0);
     for (k, &pk) in p.iter().enumerate() {
-        x0 += pk * grid.x(k % grid.nx);
-        y0 += pk * grid.y(k / grid.nx);
+        if pk != 0.0 {
+            x0 += pk * grid.x(k % grid.nx);
+            y0 += pk * grid.y(k / grid.nx);
+        }
     }
     let (x0, y0) = (x0 / total, y0 / total);
-    let arm = |k: usize| (grid.x(k % grid.nx) - x0, grid.y(k / grid.nx) - y0);
-    let mu = contact.friction;
-    // The traction of cell k at twist factor kt, capped at friction.
-    let cell = |k: usize, kt: f64| -> (f64, f64) {
-        let (dx, dy) = arm(k);
-        let (vx, vy) = (c[0] - kt * dy, c[1] + kt * dx);
-        let v = vx.hypot(vy);
-        let s = if v > mu { mu / v } else { 1.0 } * p[k];
-        (vx * s, vy * s)
-    };
-    let moment = |kt: f64| -> f64 {
-        let mut m = 0.0;
-        for (k, &pk) in p.iter().enumerate() {
-            if pk > 0.0 {
-                let (dx, dy) = arm(k);
-                let (qx, qy) = cell(k, kt);
-                m += dx * qy - dy * qx;
-            }
-        }
-        m * area
-    };
-    // Uncapped, the twist's moment is kt * sum(p r^2) A exactly.
-    let polar: f64 = p
+    // (cell, lever x, lever y, pressure) of every loaded cell.
+    let cells: Vec<(usize, f64, f64, f64)> = p
         .iter()
         .enumerate()
-        .map(|(k, &pk)| {
-            let (dx, dy) = arm(k);
-            pk * (dx * dx + dy * dy)
-        })
-        .sum::<f64>()
-        * area;
-    let mut kt = if polar > 0.0 { torque / polar } else { 0.0 };
-    let fits = (0..p.len()).all(|k| {
-        let (dx, dy) = arm(k);
-        p[k] == 0.0 || (c[0] - kt * dy).hypot(c[1] + kt * dx) <= mu
+        .filter(|(_, pk)| **pk > 0.0)
+        .map(|(k, &pk)| (k, grid.x(k % grid.nx) - x0, grid.y(k / grid.nx) - y0, pk))
+        .collect();
+    let mu = contact.friction;
+    // The traction per pressure of a cell with lever (dx, dy) at twist factor kt, capped at
+    // friction along its own direction.
+    let per_pressure = |dx: f64, dy: f64, kt: f64| -> (f64, f64) {
+        let (vx, vy) = (c[0] - kt * dy, c[1] + kt * dx);
+        let v2 = vx * vx + vy * vy;
+        if v2 > mu * mu {
+            let s = mu / v2.sqrt();
+            (vx * s, vy * s)
+        } else {
+            (vx, vy)
+        }
+    };
+    let target = torque / grid.cell_area();
+    // Uncapped, the twist's moment is kt sum(p r^2) exactly (the translational part has none
+    // about the pressure centre), and capping only lowers it.
+    let polar: f64 = cells
+        .iter()
+        .map(|&(_, dx, dy, pk)| pk * (dx * dx + dy * dy))
+        .sum();
+    if polar <= 0.0 {
+        // One loaded point has no lever: no moment can be carried.
+        return Traction::Proportional(c);
+    }
+    let mut kt = target / polar;
+    let fits = cells.iter().all(|&(_, dx, dy, _)| {
+        let (vx, vy) = (c[0] - kt * dy, c[1] + kt * dx);
+        vx * vx + vy * vy <= mu * mu
     });
     if !fits {
-        // Partial slip: the moment grows monotonically with kt toward the whole contact's
-        // torsional friction; bracket the torque, then bisect.
-        let (mut lo, mut hi) = (0.0f64, kt.abs());
-        let sign = torque.signum();
-        let mut grown = 0;
-        while moment(sign * hi).abs() < torque.abs() && grown < 60 {
-            lo = hi;
-            hi *= 2.0;
-            grown += 1;
-        }
-        for _ in 0..60 {
-            let mid = 0.5 * (lo + hi);
-            if moment(sign * mid).abs() < torque.abs() {
-                lo = mid;
-            } else {
-                hi = mid;
+        // Partial slip: the moment is a concave, increasing function of |kt| (each cell's
+        // share grows linearly until it is capped, then stays), rising from below the torque
+        // at the uncapped factor to the whole contact's torsional friction once every cell is
+        // capped (at |kt| r_min >= mu + |c|). Newton's steps from the uncapped factor climb
+        // to the torque from below; a step out of the bracket is bisected instead.
+        let sign = target.signum();
+        // (moment - torque, its derivative), signed so that both grow with |kt|.
+        let f = |kt: f64| -> (f64, f64) {
+            let (mut m, mut dm) = (0.0, 0.0);
+            for &(_, dx, dy, pk) in &cells {
+                let (vx, vy) = (c[0] - kt * dy, c[1] + kt * dx);
+                let v2 = vx * vx + vy * vy;
+                let r2 = dx * dx + dy * dy;
+                let cross = dx * vy - dy * vx;
+                if v2 > mu * mu {
+                    let v = v2.sqrt();
+                    // d/dkt of mu (d x v) / |v|, with dv/dkt = z x d.
+                    let along = -vx * dy + vy * dx;
+                    m += pk * mu * cross / v;
+                    dm += pk * mu * (r2 / v - cross * along / (v2 * v));
+                } else {
+                    m += pk * cross;
+                    dm += pk * r2;
+                }
+            }
+            ((m - target) * sign, dm)
+        };
+        let r_min = cells
+            .iter()
+            .map(|&(_, dx, dy, _)| dx.hypot(dy))
+            .fold(f64::INFINITY, f64::min);
+        let saturated = (mu + c[0].hypot(c[1])) / r_min.max(1e-12) * sign;
+        if f(saturated).0 <= 0.0 {
+            // Beyond what the contact holds: gross torsional slip, every cell at mu p around
+            // the centre (the twist's direction dominating the translational one).
+            kt = 1e3 * saturated;
+        } else {
+            let (mut lo, mut hi) = (kt, saturated);
+            let tolerance = 1e-10 * target.abs();
+            for _ in 0..100 {
+                let (g, dg) = f(kt);
+                if g.abs() <= tolerance {
+                    break;
+                }
+                if g < 0.0 {
+                    lo = kt;
+                } else {
+                    hi = kt;
+                }
+                let step = kt - g / (dg * sign);
+                let inside = (step - lo) * (step - hi) < 0.0;
+                kt = if inside && dg > 0.0 {
+                    step
+                } else {
+                    0.5 * (lo + hi)
+                };
             }
         }
-        kt = sign * hi;
     }
     let (mut qx, mut qy) = (vec![0.0; p.len()], vec![0.0; p.len()]);
-    for k in 0..p.len() {
-        if p[k] > 0.0 {
-            (qx[k], qy[k]) = cell(k, kt);
-        }
+    for &(k, dx, dy, pk) in &cells {
+        let (ux, uy) = per_pressure(dx, dy, kt);
+        qx[k] = ux * pk;
+        qy[k] = uy * pk;
     }
     Traction::Field { qx, qy }
 }
