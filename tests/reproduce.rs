@@ -242,7 +242,7 @@ fn reproduce_writes_a_complete_report_and_resumes() {
     assert_eq!(again["variants"], r["variants"]);
 
     // An interrupted run (final model not yet written) and a lost evaluation restart
-    // cleanly, to the same numbers.
+    // cleanly, to the same numbers; each run is evaluated as soon as it is trained.
     let run = out.join("runs/seed-2/l2_align");
     std::fs::remove_file(run.join("model.safetensors")).unwrap();
     std::fs::remove_dir_all(run.join("encoders")).unwrap();
@@ -252,8 +252,8 @@ fn reproduce_writes_a_complete_report_and_resumes() {
     assert_eq!(
         redone(&third),
         [
-            "train runs/seed-2/l2_align",
             "evaluate runs/seed-1/tactx",
+            "train runs/seed-2/l2_align",
             "evaluate runs/seed-2/l2_align",
             "report"
         ]

@@ -217,7 +217,8 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
         ctx.say(format!("generate: {:.1} s", t.elapsed().as_secs_f64()));
     }
 
-    // 2. Training runs, then 3. their evaluations.
+    // 2. Training runs, each evaluated (3.) as soon as it is trained, so that a study
+    // stopped part-way holds finished, evaluated runs (what `scripts/keep-results` keeps).
     let mut jobs: Vec<(u64, Objective, bool)> = Vec::new();
     for &seed in &seeds {
         for &o in &rcfg.variants {
@@ -227,6 +228,7 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
             jobs.push((seed, o, true));
         }
     }
+    let mut evals: BTreeMap<(u64, Objective, bool), RunEvaluation> = BTreeMap::new();
     for &(seed, o, transitive) in &jobs {
         let mut cfg = train_cfg.clone();
         cfg.loss.objective = o;
@@ -235,11 +237,9 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
         } else {
             PairDataset::ALL.to_vec()
         };
-        ctx.train(&mut stages, &run_dir(out, seed, o, transitive), &cfg, seed)?;
-    }
-    let mut evals: BTreeMap<(u64, Objective, bool), RunEvaluation> = BTreeMap::new();
-    for &(seed, o, transitive) in &jobs {
-        let e = ctx.evaluate(&mut stages, &run_dir(out, seed, o, transitive))?;
+        let dir = run_dir(out, seed, o, transitive);
+        ctx.train(&mut stages, &dir, &cfg, seed)?;
+        let e = ctx.evaluate(&mut stages, &dir)?;
         evals.insert((seed, o, transitive), e);
     }
 
