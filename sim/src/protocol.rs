@@ -133,15 +133,12 @@ pub struct ProtocolConfig {
     /// about this fraction of `2 mu F / k_fixture` on the pads.
     pub slip_excess: [f64; 2],
     /// Half-range of the hand's twist about the grasp axis in the stable phase (rad)
-    /// (default: 0, no torsion; uniform in [-range, range]). The fixture holds the object's
-    /// rotation, so each pad's skin is twisted by the whole angle against it: the indentor
-    /// turns by it in the pad frame, and each pad carries the moment of its skin's torsional
-    /// stiffness (`sensor_models::shear::skin`), which the sensor models spread over the
-    /// contact up to what friction holds (`sensor_models::traction::traction_of`). The
-    /// twist is about the line through the two contact centres, so it adds no shear (a
-    /// twist about another axis adds a pull, which `lift_range` already draws). rapier's
-    /// contacts carry no moment about their normal (no spin friction), so the moment is the
-    /// skins' and is computed outside the solver.
+    /// (default: 0, no torsion; uniform). The fixture holds the object's rotation, so the
+    /// indentor turns by the twist in each pad's frame and each pad carries its skin's
+    /// torsional moment (`sensor_models::shear::skin`), spread over the contact up to what
+    /// friction holds (`sensor_models::traction::traction_of`). About the line through the
+    /// two contacts, it adds no shear. rapier's contacts have no spin friction, so the
+    /// moment is the skins', computed outside the solver (docs/grasp.md).
     pub twist_range: f64,
     /// The physics of the scene.
     pub physics: PhysicsConfig,
