@@ -44,7 +44,7 @@ pub fn half_space(g: f64, nu: f64, a: f64) -> f64 {
 /// The Daimon gel's tangential stiffness (N/m) at the reference contact: its bonded layer,
 /// the larger of the half-space and thin-layer limits.
 pub fn daimon(p: &DaimonParams) -> f64 {
-    let g = p.youngs_modulus / (2.0 * (1.0 + p.poisson_ratio));
+    let g = shear_modulus(p.youngs_modulus, p.poisson_ratio);
     let a = REFERENCE_CONTACT_RADIUS;
     half_space(g, p.poisson_ratio, a).max(thin_layer(g, p.thickness, a))
 }
@@ -53,7 +53,7 @@ pub fn daimon(p: &DaimonParams) -> f64 {
 /// bed (8 mm, thin against the flesh's contacts) in shear, with the lattice's shear modulus
 /// `flesh_modulus / 2 (1 + flesh_poisson)`.
 pub fn eflesh(p: &EFleshParams) -> f64 {
-    let g = p.flesh_modulus / (2.0 * (1.0 + p.flesh_poisson));
+    let g = shear_modulus(p.flesh_modulus, p.flesh_poisson);
     thin_layer(g, p.flesh_thickness, REFERENCE_CONTACT_RADIUS)
 }
 
@@ -63,7 +63,7 @@ pub fn eflesh(p: &EFleshParams) -> f64 {
 /// shear in series, `G / T = 1 / sum(T_i / G_i)` with `G_i = E_i / 2 (1 + nu_i)`.
 pub fn flexitac(p: &FlexiTacParams) -> f64 {
     let g_over_t = match p.foundation_modulus {
-        Some(k) => k / (2.0 * (1.0 + FLEXITAC_POISSON_RATIO)),
+        Some(k) => shear_modulus(k, FLEXITAC_POISSON_RATIO),
         None => {
             1.0 / p
                 .layers
@@ -74,6 +74,12 @@ pub fn flexitac(p: &FlexiTacParams) -> f64 {
     };
     let a = REFERENCE_CONTACT_RADIUS;
     g_over_t * std::f64::consts::PI * a * a
+}
+
+/// The shear modulus (Pa) of an isotropic solid of Young's modulus `e` (Pa) and Poisson's
+/// ratio `nu`: `e / 2 (1 + nu)`.
+fn shear_modulus(e: f64, nu: f64) -> f64 {
+    e / (2.0 * (1.0 + nu))
 }
 
 /// Torsional stiffness (N m/rad) of a thin layer of shear modulus `g` (Pa) and thickness
@@ -111,7 +117,7 @@ impl Skin {
 /// The Daimon gel's torsional stiffness (N m/rad) at the reference contact: the larger of
 /// the half-space and thin-layer limits, as for its shear.
 pub fn daimon_torsion(p: &DaimonParams) -> f64 {
-    let g = p.youngs_modulus / (2.0 * (1.0 + p.poisson_ratio));
+    let g = shear_modulus(p.youngs_modulus, p.poisson_ratio);
     let a = REFERENCE_CONTACT_RADIUS;
     half_space_torsion(g, a).max(thin_layer_torsion(g, p.thickness, a))
 }
@@ -119,15 +125,16 @@ pub fn daimon_torsion(p: &DaimonParams) -> f64 {
 /// The eFlesh lattice's torsional stiffness (N m/rad) at the reference contact: its
 /// Winkler bed twisted as a thin layer.
 pub fn eflesh_torsion(p: &EFleshParams) -> f64 {
-    let g = p.flesh_modulus / (2.0 * (1.0 + p.flesh_poisson));
+    let g = shear_modulus(p.flesh_modulus, p.flesh_poisson);
     thin_layer_torsion(g, p.flesh_thickness, REFERENCE_CONTACT_RADIUS)
 }
 
-/// FlexiTac's torsional stiffness (N m/rad) at the reference contact: its bed's `G / T`
-/// (as in [`flexitac`]) twisted as a thin layer, `(G / T) pi a^4 / 2`.
+/// FlexiTac's torsional stiffness (N m/rad) at the reference contact: its bed twisted as a
+/// thin layer, `(G / T) pi a^4 / 2`, i.e. its shear stiffness [`flexitac`] (`(G / T) pi
+/// a^2`) times `a^2 / 2`.
 pub fn flexitac_torsion(p: &FlexiTacParams) -> f64 {
     let a = REFERENCE_CONTACT_RADIUS;
-    flexitac(p) / (std::f64::consts::PI * a * a) * std::f64::consts::PI * a.powi(4) / 2.0
+    flexitac(p) * a * a / 2.0
 }
 
 /// The skin of the sensor `kind` (shear and torsion), from the shipped parameters of the

@@ -103,10 +103,11 @@ pub fn traction_of(contact: &Contact, grid: &Grid, p: &[f64]) -> Traction {
         .map(|(k, &pk)| (k, grid.x(k % grid.nx) - x0, grid.y(k / grid.nx) - y0, pk))
         .collect();
     let mu = contact.friction;
-    // The traction per pressure of a cell with lever (dx, dy) at twist factor kt, capped at
-    // friction along its own direction.
+    // The uncapped traction per pressure of a cell with lever (dx, dy) at twist factor kt.
+    let stick = |dx: f64, dy: f64, kt: f64| (c[0] - kt * dy, c[1] + kt * dx);
+    // The same, capped at friction along its own direction.
     let per_pressure = |dx: f64, dy: f64, kt: f64| -> (f64, f64) {
-        let (vx, vy) = (c[0] - kt * dy, c[1] + kt * dx);
+        let (vx, vy) = stick(dx, dy, kt);
         let v2 = vx * vx + vy * vy;
         if v2 > mu * mu {
             let s = mu / v2.sqrt();
@@ -128,7 +129,7 @@ pub fn traction_of(contact: &Contact, grid: &Grid, p: &[f64]) -> Traction {
     }
     let mut kt = target / polar;
     let fits = cells.iter().all(|&(_, dx, dy, _)| {
-        let (vx, vy) = (c[0] - kt * dy, c[1] + kt * dx);
+        let (vx, vy) = stick(dx, dy, kt);
         vx * vx + vy * vy <= mu * mu
     });
     if !fits {
@@ -142,7 +143,7 @@ pub fn traction_of(contact: &Contact, grid: &Grid, p: &[f64]) -> Traction {
         let f = |kt: f64| -> (f64, f64) {
             let (mut m, mut dm) = (0.0, 0.0);
             for &(_, dx, dy, pk) in &cells {
-                let (vx, vy) = (c[0] - kt * dy, c[1] + kt * dx);
+                let (vx, vy) = stick(dx, dy, kt);
                 let v2 = vx * vx + vy * vy;
                 let r2 = dx * dx + dy * dy;
                 let cross = dx * vy - dy * vx;

@@ -446,16 +446,22 @@ struct Script {
 }
 
 impl Script {
-    /// The hand's twist (rad) at time `t`: ramped in with the pull, then held.
-    fn twist_at(&self, t: f64) -> f64 {
+    /// How far the stable phase's pull and twist have ramped in at time `t` (0 to 1): over
+    /// the phase's first 60 %, then held.
+    fn hold_ramp(&self, t: f64) -> f64 {
         let [_, ts, tr, _] = self.t;
-        self.twist * ramp((t - ts) / (0.6 * (tr - ts)))
+        ramp((t - ts) / (0.6 * (tr - ts)))
+    }
+
+    /// The hand's twist (rad) at time `t`.
+    fn twist_at(&self, t: f64) -> f64 {
+        self.twist * self.hold_ramp(t)
     }
 
     /// The command at time `t`; `q_hold` is where the fingers stood when the withdraw began.
     fn at(&self, t: f64, q_hold: Option<f64>) -> Command {
         let [tc, ts, tr, tw] = self.t;
-        let lift = self.lift * ramp((t - ts) / (0.6 * (tr - ts)));
+        let lift = self.lift * self.hold_ramp(t);
         if t < tc {
             let grip = self.q_start + (self.q_touch - self.q_start) * ramp(t / tc);
             Command {
