@@ -4,7 +4,7 @@
 //! **Which BVH.** A [`QueryPipeline`] is a view over a BVH whose leaves are collider indices,
 //! plus the collider and body sets; `PhysicsWorld::query_pipeline()` views the broad phase's
 //! tree. That tree is not always current (rapier 0.36.1, read in `broad_phase_bvh/update.rs`
-//! and `physics_pipeline/substep.rs`, and pinned by `sim/tests/camera.rs`):
+//! and `physics_pipeline/substep.rs`, and pinned by `sim/tests/it/camera.rs`):
 //!
 //! - **a world just built and never stepped: the tree is empty.** Colliders enter it in the
 //!   first broad-phase update (`PhysicsWorld::step` or `detect_collisions`), so

@@ -4,11 +4,11 @@
 //! and refuses an encoder of another TactX run; the contact detector is fitted on training
 //! episodes only; bad input is one clear line.
 
-mod common;
-use common::{err_line, ok};
+use crate::common::{err_line, ok};
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::sync::OnceLock;
 
 use sensor_models::SensorKind;
 use tactx::config::{Experiment, PolicyConfig};
@@ -57,10 +57,18 @@ fn tactx(args: &[&str]) -> Command {
     c
 }
 
-/// Writes the preset and its one demonstration under `dir`; it succeeds.
-fn demos(dir: &Path) -> (PathBuf, PathBuf) {
-    let (cfg, out, line) = demos_of(dir, PRESET);
-    assert!(line.contains("1 succeeded"), "{line}");
+/// The preset and its one demonstration, written once per test process (the tests read them,
+/// none writes into them); it succeeds.
+fn demos() -> (&'static Path, &'static Path) {
+    static DEMOS: OnceLock<(PathBuf, PathBuf)> = OnceLock::new();
+    let (cfg, out) = DEMOS.get_or_init(|| {
+        let dir = std::env::temp_dir().join(format!("tactx-policy-demos-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let (cfg, out, line) = demos_of(&dir, PRESET);
+        assert!(line.contains("1 succeeded"), "{line}");
+        (cfg, out)
+    });
     (cfg, out)
 }
 
@@ -111,7 +119,7 @@ fn opts() -> PolicyTrainOptions {
 #[test]
 fn a_small_act_overfits_one_demonstration_and_replays_it_in_closed_loop() {
     let dir = tempfile::tempdir().unwrap();
-    let (_, demos) = demos(dir.path());
+    let (_, demos) = demos();
     // Through eFlesh, a sensor without memory. Through FlexiTac, whose film now creeps under
     // load, the same policy fits to L1 0.04 and fails the replay; with the creep off it
     // passes (why one demonstration's fit is that sensitive to a 5 % creep is not known).
@@ -170,7 +178,7 @@ fn a_small_act_overfits_one_demonstration_and_replays_it_in_closed_loop() {
 #[test]
 fn a_resumed_run_equals_an_uninterrupted_one() {
     let dir = tempfile::tempdir().unwrap();
-    let (_, demos) = demos(dir.path());
+    let (_, demos) = demos();
     let mut cfg = policy_config();
     cfg.steps = 6;
     cfg.checkpoint_every = 3;
@@ -246,7 +254,7 @@ fn tactx_run(dir: &Path, space: &str) -> PathBuf {
 #[test]
 fn deployment_swaps_only_the_tactile_encoder_or_detector() {
     let dir = tempfile::tempdir().unwrap();
-    let (_, demos) = demos(dir.path());
+    let (_, demos) = demos();
     let mut cfg = policy_config();
     cfg.steps = 2;
     let a = tactx_run(dir.path(), "aaaaaaaaaaaaaaaa");
@@ -368,7 +376,7 @@ fn the_contact_detector_is_fitted_on_training_episodes_only() {
 #[test]
 fn bad_input_is_one_clear_line() {
     let dir = tempfile::tempdir().unwrap();
-    let (cfg, demos) = demos(dir.path());
+    let (cfg, demos) = demos();
     let run = dir.path().join("raw");
     let train = |variant: &str, extra: &[&str]| {
         let mut a = vec![

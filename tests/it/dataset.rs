@@ -2,8 +2,7 @@
 //! resumable, readable (memory-mapped here, and from Python with safetensors + json), and
 //! every damaged file gets one clear line.
 
-mod common;
-use common::{err_line, ok};
+use crate::common::{err_line, ok};
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

@@ -3,8 +3,7 @@
 //! pseudo-terminal) are recorded into a dataset that opens, holds one trajectory per grasp
 //! with contact where the grasp is, refuses other settings, and that `tactx train` accepts.
 
-mod common;
-use common::{err_line, ok};
+use crate::common::{err_line, ok};
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -43,10 +42,6 @@ fn assets() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("assets")
 }
 
-/// The emulated-rig tests run one at a time: four emulators and two recorders at once on a
-/// small machine would skew the two devices' clocks more than a real rig's.
-static RIG: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
 /// The rig's turn, a folder and the emulators' preset in it; `None` (skipped, saying why)
 /// without a usable pseudo-terminal where `TACTX_NO_PTY=1` says so (a failure otherwise).
 fn rig() -> Option<(
@@ -54,7 +49,7 @@ fn rig() -> Option<(
     tempfile::TempDir,
     PathBuf,
 )> {
-    let turn = RIG.lock().unwrap_or_else(|e| e.into_inner());
+    let turn = crate::turn();
     if !hardware::emulate::pty_tests_can_run() {
         return None;
     }
@@ -66,7 +61,7 @@ fn rig() -> Option<(
 
 /// Starts `tactx emulate` and returns it with the device path it printed.
 fn emulate(preset: &Path, sensor: &str, finger: &str, rate: &str) -> (Child, String) {
-    let (child, line) = common::emulate(
+    let (child, line) = crate::common::emulate(
         &[
             "--sensor",
             sensor,

@@ -2,8 +2,7 @@
 //! its numbers finite and in range, figures that decode, a rerun that skips every finished
 //! stage, an interrupted stage that restarts to the same numbers, and clear refusals.
 
-mod common;
-use common::{err_line, ok};
+use crate::common::{err_line, ok};
 
 use std::path::Path;
 use std::process::Command;

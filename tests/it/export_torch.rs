@@ -3,15 +3,12 @@
 //! re-encodes from the dataset's raw values in numpy (and, with PyTorch, through
 //! `python/tactx_torch.py`) to tactx's latents. Bad input is one line.
 
-mod common;
-use common::{err_line, ok};
+use crate::common::{err_line, ok, pair_dataset};
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-const DATA_PRESET: &str = "seed = 11\n[protocol]\nframe_rate = 30.0\n[grasp]\nepisodes_per_indentor = 1\n[dataset]\ntrajectories_per_config = 4\nval_fraction = 0.4\nindentors = [\"small_ball\", \"square\", \"cylinder\"]\n";
-
-/// tests/train.rs's network: every block kind (identity and projection shortcuts), the
+/// tests/it/train.rs's network: every block kind (identity and projection shortcuts), the
 /// Daimon projection to the feature, a two-layer eFlesh MLP.
 const TRAIN: &str = r#"
 [train]
@@ -43,7 +40,7 @@ fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
-/// The folders of the shared pipeline: dataset, run, latents, export.
+/// The folders of the pipeline: the shared dataset, and this test's run, latents, export.
 struct Fixture {
     root: PathBuf,
     data: PathBuf,
@@ -52,32 +49,22 @@ struct Fixture {
     export: PathBuf,
 }
 
-/// Generates, trains, encodes and exports under `root` (a test's own temporary folder).
+/// Trains, encodes and exports under `root` (a test's own temporary folder) on the shared
+/// dataset.
 fn pipeline(root: &Path) -> Fixture {
     let f = Fixture {
-        data: root.join("data"),
+        data: pair_dataset().to_path_buf(),
         run: root.join("run"),
         latents: root.join("latents.safetensors"),
         export: root.join("export"),
         root: root.to_path_buf(),
     };
-    let (data_cfg, train_cfg) = (f.root.join("data.toml"), f.root.join("train.toml"));
-    std::fs::write(&data_cfg, DATA_PRESET).unwrap();
+    let train_cfg = f.root.join("train.toml");
     std::fs::write(
         &train_cfg,
         format!("seed = 42\n[grasp]\nepisodes_per_indentor = 1\n{TRAIN}"),
     )
     .unwrap();
-    let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
-    ok(&tactx(&[
-        "generate",
-        "--config",
-        s(&data_cfg),
-        "--out",
-        s(&f.data),
-        "--assets",
-        s(&assets),
-    ]));
     ok(&tactx(&[
         "train",
         "--config",
@@ -196,10 +183,10 @@ fn numpy_reproduces_tactx_encode_from_the_export_and_bad_input_is_one_line() {
 }
 
 /// With PyTorch: the export loads strictly into python/tactx_torch.py and gives tactx's
-/// latents. `TACTX_TORCH=1 cargo test --test export_torch -- --ignored` runs it (python3, or
+/// latents. `TACTX_TORCH=1 cargo test --test it export_torch -- --ignored` runs it (python3, or
 /// `TACTX_TORCH_PYTHON`, must have torch and safetensors; a missing torch then fails).
 #[test]
-#[ignore = "needs PyTorch: TACTX_TORCH=1 [TACTX_TORCH_PYTHON=...] cargo test --test export_torch -- --ignored"]
+#[ignore = "needs PyTorch: TACTX_TORCH=1 [TACTX_TORCH_PYTHON=...] cargo test --test it export_torch -- --ignored"]
 fn pytorch_module_reproduces_tactx_encode() {
     // Run without torch (e.g. `--include-ignored`), the check fails rather than passing
     // unchecked.

@@ -387,7 +387,7 @@ fn targets_beyond_the_limits_are_clamped() {
 }
 
 /// Speed is measured, not asserted: run with
-/// `cargo test --release -p sim --test franka_panda_arm -- --ignored --nocapture`.
+/// `cargo test --release -p sim --test it franka_panda_arm -- --ignored --nocapture`.
 #[test]
 #[ignore = "timing; run in release with --ignored --nocapture"]
 fn time_one_control_step() {

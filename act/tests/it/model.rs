@@ -1,13 +1,11 @@
 //! Forward-pass properties of the tiny ACT: token streams, the CVAE padding mask, the decoder
 //! layer that is read, deterministic inference.
 
-mod common;
-
+use crate::common::*;
 use act::{ActConfig, TactileConfig, batch_norm_parameter_count, parameter_count};
 use burn::module::Module;
 use burn::prelude::*;
 use burn::tensor::Distribution;
-use common::*;
 
 fn dev() -> Device {
     Device::flex()

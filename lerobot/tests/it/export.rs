@@ -1,8 +1,6 @@
 //! An export read back with parquet's own reader: row counts, index continuity, values,
 //! stats against a hand computation, the episodes and tasks files, and the errors.
 
-mod common;
-
 use std::fs::File;
 use std::path::Path;
 
@@ -12,7 +10,7 @@ use arrow::record_batch::RecordBatch;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use serde_json::Value;
 
-use common::{STEPS, TASK};
+use crate::common::{STEPS, TASK};
 use lerobot::{ExportOptions, export, export_with};
 use sensor_models::SensorKind;
 
@@ -44,7 +42,7 @@ fn json(path: &Path) -> Value {
 fn an_export_reads_back_with_continuous_indices_and_hand_checked_stats() {
     let tmp = tempfile::tempdir().unwrap();
     let (demos, out) = (tmp.path().join("demos"), tmp.path().join("lerobot"));
-    common::write_demos(&demos, false);
+    crate::common::write_demos(&demos, false);
     let s = export(&demos, SensorKind::EFlesh, &out).unwrap();
     let n: usize = STEPS.iter().sum();
     assert_eq!(
@@ -74,7 +72,7 @@ fn an_export_reads_back_with_continuous_indices_and_hand_checked_stats() {
         for j in 0..8 {
             assert_eq!(
                 vals[row * 8 + j],
-                common::state(e, k, j),
+                crate::common::state(e, k, j),
                 "row {row} state {j}"
             );
         }
@@ -91,7 +89,7 @@ fn an_export_reads_back_with_continuous_indices_and_hand_checked_stats() {
     let v = tr.value(5);
     assert_eq!(
         v.as_primitive::<Float32Type>().value(14),
-        common::field(e, k, 1, 14)
+        crate::common::field(e, k, 1, 14)
     );
 
     // Images: PNGs of the frames written.
@@ -117,7 +115,7 @@ fn an_export_reads_back_with_continuous_indices_and_hand_checked_stats() {
     for j in [0usize, 7] {
         let xs: Vec<f64> = frames
             .iter()
-            .map(|&(e, k)| common::state(e, k, j) as f64)
+            .map(|&(e, k)| crate::common::state(e, k, j) as f64)
             .collect();
         let mean = xs.iter().sum::<f64>() / n as f64;
         let std = (xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
@@ -207,7 +205,7 @@ fn an_export_reads_back_with_continuous_indices_and_hand_checked_stats() {
 fn only_successful_leaves_failed_episodes_out() {
     let tmp = tempfile::tempdir().unwrap();
     let (demos, out) = (tmp.path().join("demos"), tmp.path().join("lerobot"));
-    common::write_demos(&demos, false);
+    crate::common::write_demos(&demos, false);
     let opts = ExportOptions {
         only_successful: true,
         ..ExportOptions::default()
@@ -233,7 +231,7 @@ fn only_successful_leaves_failed_episodes_out() {
 fn daimon_maps_are_decoded_and_averaged_to_the_chosen_resolution() {
     let tmp = tempfile::tempdir().unwrap();
     let (demos, out) = (tmp.path().join("demos"), tmp.path().join("lerobot"));
-    common::write_demos(&demos, true);
+    crate::common::write_demos(&demos, true);
     let opts = ExportOptions {
         daimon_resolution: 56,
         ..ExportOptions::default()
@@ -282,7 +280,7 @@ fn errors_name_the_file() {
         .to_string();
     assert!(e.contains("demos.json") && e.contains("cannot read"), "{e}");
 
-    let m = common::write_demos(&demos, false);
+    let m = crate::common::write_demos(&demos, false);
     let e = export(&demos, SensorKind::Daimon, &out)
         .unwrap_err()
         .to_string();

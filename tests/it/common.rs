@@ -1,11 +1,12 @@
 //! Helpers shared by the command-line tests.
 
-// Each test binary uses some of them.
+// Not every helper is used by every module.
 #![allow(dead_code)]
 
 use std::io::{BufRead, BufReader};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
+use std::sync::OnceLock;
 
 /// Asserts the command succeeded (showing its stderr if not) and returns its stdout.
 pub fn ok(out: &Output) -> String {
@@ -45,4 +46,30 @@ pub fn emulate(args: &[&str], preset: &Path) -> (Child, String) {
         .read_line(&mut line)
         .unwrap();
     (child, line.trim().to_string())
+}
+
+/// The pair dataset the training and export tests share: 6 configurations x 4 trajectories of
+/// three objects, 40 % validation.
+const DATA_PRESET: &str = "seed = 11\n[protocol]\nframe_rate = 30.0\n[grasp]\nepisodes_per_indentor = 1\n[dataset]\ntrajectories_per_config = 4\nval_fraction = 0.4\nindentors = [\"small_ball\", \"square\", \"cylinder\"]\n";
+
+/// That dataset, generated once per test process with `tactx generate` and the project's
+/// assets (tests read it, none writes into it).
+pub fn pair_dataset() -> &'static Path {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let dir = std::env::temp_dir().join(format!("tactx-pair-dataset-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let cfg = dir.join("data.toml");
+        std::fs::write(&cfg, DATA_PRESET).unwrap();
+        let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+        let out = dir.join("data");
+        ok(&Command::new(env!("CARGO_BIN_EXE_tactx"))
+            .args(["generate", "--config", cfg.to_str().unwrap()])
+            .args(["--out", out.to_str().unwrap()])
+            .args(["--assets", assets.to_str().unwrap()])
+            .output()
+            .unwrap());
+        out
+    })
 }

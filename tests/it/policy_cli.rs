@@ -1,8 +1,7 @@
 //! `tactx demos` and `tactx rollout`: demonstrations byte-identical at any thread count and
 //! readable from Python; a closed-loop rollout's summary; bad input refused with one line.
 
-mod common;
-use common::{err_line, ok};
+use crate::common::{err_line, ok};
 
 use std::path::Path;
 use std::process::Command;

@@ -3,12 +3,9 @@
 //! result, encoders load one sensor at a time and refuse the wrong sensor, and the encoded
 //! latents are readable from Python.
 
-mod common;
-use common::{err_line, ok};
+use crate::common::{err_line, ok, pair_dataset};
 
-use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::sync::OnceLock;
 
 use burn::module::Module;
 use sensor_models::SensorKind;
@@ -18,8 +15,6 @@ use tactx::train::checkpoint::DeployedEncoder;
 use tactx::train::data::TrainData;
 use tactx::train::trainer::{self, RunDir, TrainOptions};
 use tactx::train::{Backend, TrainConfig};
-
-const DATA_PRESET: &str = "seed = 11\n[protocol]\nframe_rate = 30.0\n[grasp]\nepisodes_per_indentor = 1\n[dataset]\ntrajectories_per_config = 4\nval_fraction = 0.4\nindentors = [\"small_ball\", \"square\", \"cylinder\"]\n";
 
 /// A network of the paper's structure small enough for a debug-build test.
 const TRAIN: &str = r#"
@@ -50,27 +45,6 @@ fn exe() -> &'static str {
     env!("CARGO_BIN_EXE_tactx")
 }
 
-/// One tiny dataset shared by the tests of this file (generated once).
-fn dataset() -> &'static Path {
-    static DIR: OnceLock<PathBuf> = OnceLock::new();
-    DIR.get_or_init(|| {
-        let dir = std::env::temp_dir().join(format!("tactx-train-test-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        let cfg = dir.join("data.toml");
-        std::fs::write(&cfg, DATA_PRESET).unwrap();
-        let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
-        let out = dir.join("data");
-        ok(&Command::new(exe())
-            .args(["generate", "--config", cfg.to_str().unwrap()])
-            .args(["--out", out.to_str().unwrap()])
-            .args(["--assets", assets.to_str().unwrap()])
-            .output()
-            .unwrap());
-        out
-    })
-}
-
 fn config(epochs: usize) -> TrainConfig {
     let exp: toml::Value = toml::from_str(TRAIN).unwrap();
     let mut cfg: TrainConfig = exp["train"].clone().try_into().unwrap();
@@ -92,7 +66,7 @@ fn training_lowers_the_losses_and_aligns_pairs_beyond_an_untrained_model() {
     let cfg = config(12);
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("run");
-    let s = trainer::train(&cfg, 42, dataset(), &run, &opts()).unwrap();
+    let s = trainer::train(&cfg, 42, pair_dataset(), &run, &opts()).unwrap();
     assert!(s.finished);
     assert_eq!(s.epochs.len(), 12);
     let (first, last) = (&s.epochs[0], s.epochs.last().unwrap());
@@ -154,7 +128,7 @@ fn training_lowers_the_losses_and_aligns_pairs_beyond_an_untrained_model() {
     // training contacts for every pair dataset, and on the unseen validation trajectories on
     // average (a few trajectories per pair dataset here, so one pair may not generalize).
     let device = Backend::Flex.device().unwrap();
-    let data = TrainData::open(dataset(), &cfg.pairs, cfg.model.daimon_resolution).unwrap();
+    let data = TrainData::open(pair_dataset(), &cfg.pairs, cfg.model.daimon_resolution).unwrap();
     let norm =
         tactx::train::data::read_normalization(&RunDir(run.clone()).normalization()).unwrap();
     let w = cfg.loss.weights(0);
@@ -264,11 +238,11 @@ fn an_interrupted_run_resumes_to_the_uninterrupted_result() {
     let cfg = config(4);
     let tmp = tempfile::tempdir().unwrap();
     let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
-    let full = trainer::train(&cfg, 42, dataset(), &a, &opts()).unwrap();
+    let full = trainer::train(&cfg, 42, pair_dataset(), &a, &opts()).unwrap();
     let cut = trainer::train(
         &cfg,
         42,
-        dataset(),
+        pair_dataset(),
         &b,
         &TrainOptions {
             stop_after: Some(2),
@@ -279,13 +253,13 @@ fn an_interrupted_run_resumes_to_the_uninterrupted_result() {
     assert!(!cut.finished);
     assert_eq!(cut.epochs.len(), 2);
     // Without --resume the folder is refused.
-    let e = trainer::train(&cfg, 42, dataset(), &b, &opts()).unwrap_err();
+    let e = trainer::train(&cfg, 42, pair_dataset(), &b, &opts()).unwrap_err();
     assert!(format!("{e:#}").contains("--resume"), "{e:#}");
     // Another seed cannot continue it.
     let e = trainer::train(
         &cfg,
         43,
-        dataset(),
+        pair_dataset(),
         &b,
         &TrainOptions {
             resume: true,
@@ -300,7 +274,7 @@ fn an_interrupted_run_resumes_to_the_uninterrupted_result() {
     let resumed = trainer::train(
         &cfg,
         42,
-        dataset(),
+        pair_dataset(),
         &b,
         &TrainOptions {
             resume: true,
@@ -357,7 +331,7 @@ fn train_and_encode_from_the_command_line() {
     let train = |extra: &[&str]| {
         Command::new(exe())
             .args(["train", "--config", preset.to_str().unwrap()])
-            .args(["--dataset", dataset().to_str().unwrap()])
+            .args(["--dataset", pair_dataset().to_str().unwrap()])
             .args(["--out", run.to_str().unwrap(), "--epochs", "2"])
             .args(extra)
             .output()
@@ -395,7 +369,12 @@ fn train_and_encode_from_the_command_line() {
         err_line(
             &Command::new(exe())
                 .args(["train", "--config", bare.to_str().unwrap()])
-                .args(["--dataset", dataset().to_str().unwrap(), "--out", "unused"])
+                .args([
+                    "--dataset",
+                    pair_dataset().to_str().unwrap(),
+                    "--out",
+                    "unused",
+                ])
                 .output()
                 .unwrap(),
         )
@@ -410,7 +389,7 @@ fn train_and_encode_from_the_command_line() {
     let latents = tmp.path().join("latents.safetensors");
     let out = ok(&Command::new(exe())
         .args(["encode", "--checkpoint", run.to_str().unwrap()])
-        .args(["--dataset", dataset().to_str().unwrap()])
+        .args(["--dataset", pair_dataset().to_str().unwrap()])
         .args(["--out", latents.to_str().unwrap()])
         .output()
         .unwrap());
@@ -419,7 +398,7 @@ fn train_and_encode_from_the_command_line() {
     let again = tmp.path().join("again.safetensors");
     ok(&Command::new(exe())
         .args(["encode", "--checkpoint", run.to_str().unwrap()])
-        .args(["--dataset", dataset().to_str().unwrap()])
+        .args(["--dataset", pair_dataset().to_str().unwrap()])
         .args(["--out", again.to_str().unwrap()])
         .output()
         .unwrap());
@@ -427,7 +406,7 @@ fn train_and_encode_from_the_command_line() {
         std::fs::read(&latents).unwrap(),
         std::fs::read(&again).unwrap()
     );
-    let ds = tactx::dataset::manifest::Dataset::open(dataset()).unwrap();
+    let ds = tactx::dataset::manifest::Dataset::open(pair_dataset()).unwrap();
     let rows: usize = ds
         .manifest
         .trajectories

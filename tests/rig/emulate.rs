@@ -1,8 +1,6 @@
 //! `tactx emulate` end to end: the emulated device's stream, read over its pseudo-terminal by
 //! the real driver, decodes to what the simulator produced for the same episodes.
 
-mod common;
-
 use std::path::Path;
 use std::process::Command;
 
@@ -22,6 +20,7 @@ fn assets() -> std::path::PathBuf {
 
 #[test]
 fn the_driver_decodes_the_emulated_eflesh_as_simulated() {
+    let _turn = crate::turn();
     if !hardware::emulate::pty_tests_can_run() {
         return;
     }
@@ -29,7 +28,7 @@ fn the_driver_decodes_the_emulated_eflesh_as_simulated() {
     let preset = tmp.path().join("emu.toml");
     std::fs::write(&preset, PRESET_FAST).unwrap();
     for mode in ["binary", "text"] {
-        let (mut child, line) = common::emulate(
+        let (mut child, line) = crate::common::emulate(
             &[
                 "--sensor",
                 "eflesh",
@@ -120,11 +119,12 @@ fn the_driver_decodes_the_emulated_eflesh_as_simulated() {
 
 #[test]
 fn the_daimon_driver_decodes_the_emulated_frame_stream_as_simulated() {
+    let _turn = crate::turn();
     let tmp = tempfile::tempdir().unwrap();
     let preset = tmp.path().join("emu.toml");
     std::fs::write(&preset, PRESET_FAST).unwrap();
     let sock = tmp.path().join("daimon.sock");
-    let (mut child, line) = common::emulate(
+    let (mut child, line) = crate::common::emulate(
         &[
             "--sensor",
             "daimon",
@@ -198,6 +198,7 @@ fn the_daimon_driver_decodes_the_emulated_frame_stream_as_simulated() {
 
 #[test]
 fn a_simulated_finger_is_a_tactile_source_like_a_device() {
+    let _turn = crate::turn();
     let tmp = tempfile::tempdir().unwrap();
     let preset = tmp.path().join("emu.toml");
     std::fs::write(&preset, PRESET).unwrap();
@@ -261,6 +262,7 @@ fn a_simulated_finger_is_a_tactile_source_like_a_device() {
 /// values), feed the Daimon driver.
 #[test]
 fn the_readme_vendor_lines_feed_the_daimon_driver() {
+    let _turn = crate::turn();
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/devices.md");
     let readme = std::fs::read_to_string(path).unwrap();
     let block = readme

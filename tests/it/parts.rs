@@ -2,8 +2,7 @@
 //! as an array job would, and merged, equals the unsharded dataset file for file; merges of
 //! parts that do not belong together are refused with one line, writing nothing.
 
-mod common;
-use common::{err_line, ok};
+use crate::common::{err_line, ok};
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};

@@ -1,8 +1,6 @@
 //! `ResNet::load_torchvision`: a checkpoint in torchvision's `resnet18` state-dict naming,
 //! written here with the safetensors crate (nothing is downloaded), loads into the backbone.
 
-mod common;
-
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -50,7 +48,7 @@ fn values_of(key: &str, n: usize) -> Vec<f32> {
     let salt = key
         .bytes()
         .fold(7u64, |h, b| h.wrapping_mul(31).wrapping_add(b as u64));
-    let v = common::values(n, salt);
+    let v = crate::common::values(n, salt);
     if key.ends_with("running_var") {
         v.into_iter().map(|x| x.abs() + 0.5).collect()
     } else {
@@ -100,7 +98,7 @@ fn a_torchvision_checkpoint_loads_into_the_backbone() {
 
     let fresh = cfg.init(&d);
     let mut net = cfg.init(&d);
-    let x = common::tensor([2, 3, 64, 64], 5, &d);
+    let x = crate::common::tensor([2, 3, 64, 64], 5, &d);
     let before = fresh.forward(x.clone());
     let report = net.load_torchvision(&path).unwrap();
 
@@ -113,7 +111,7 @@ fn a_torchvision_checkpoint_loads_into_the_backbone() {
     assert_eq!(report.ignored.len(), counters + 2, "{:?}", report.ignored);
     assert!(report.ignored.iter().any(|k| k == "fc.weight"));
 
-    let vals = |t: Tensor<1>| common::to_vec(&t);
+    let vals = |t: Tensor<1>| crate::common::to_vec(&t);
     assert_eq!(vals(net.bn1.gamma.val()), file["bn1.weight"]);
     assert_eq!(vals(net.bn1.beta.val()), file["bn1.bias"]);
     assert_eq!(vals(net.bn1.running_mean.value()), file["bn1.running_mean"]);
@@ -126,22 +124,22 @@ fn a_torchvision_checkpoint_loads_into_the_backbone() {
         file["layer2.0.downsample.1.running_var"]
     );
     assert_eq!(
-        common::to_vec(&ds.conv.weight.val()),
+        crate::common::to_vec(&ds.conv.weight.val()),
         file["layer2.0.downsample.0.weight"]
     );
     assert_eq!(
-        common::to_vec(&net.layer3[1].conv2.weight.val()),
+        crate::common::to_vec(&net.layer3[1].conv2.weight.val()),
         file["layer3.1.conv2.weight"]
     );
     assert_eq!(
-        common::to_vec(&net.conv1.weight.val()),
+        crate::common::to_vec(&net.conv1.weight.val()),
         file["conv1.weight"]
     );
     assert!(net.is_batch_norm_frozen(), "loading unfroze batch norm");
 
     let after = net.forward(x);
     assert_eq!(after.dims(), before.dims());
-    assert!(common::max_abs_diff(&before, &after) > 1e-4);
+    assert!(crate::common::max_abs_diff(&before, &after) > 1e-4);
 }
 
 #[test]

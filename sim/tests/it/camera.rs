@@ -587,7 +587,7 @@ fn renders_do_not_depend_on_the_broad_phase_being_current() {
 }
 
 /// Release timings of one frame at each size, on a table-top scene with shadows:
-/// `cargo test -p sim --release --test camera -- --ignored --nocapture`.
+/// `cargo test -p sim --release --test it camera -- --ignored --nocapture`.
 #[test]
 #[ignore = "timing: run with --release --ignored --nocapture"]
 fn time_one_frame() {

@@ -1,16 +1,14 @@
 //! Training through burn's autodiff and AdamW: a tiny ACT overfits one batch, and the tactile
 //! backbone can be given its own learning rate.
 
-mod common;
-
 use std::time::Instant;
 
+use crate::common::*;
 use act::{ActConfig, act_loss};
 use burn::grad_clipping::GradientClippingConfig;
 use burn::lr_scheduler::module_lr_scheduler::ModuleLrScheduler;
 use burn::optim::{AdamWConfig, GradientsParams, ModuleOptimizer};
 use burn::prelude::*;
-use common::*;
 
 fn adamw() -> ModuleOptimizer {
     AdamWConfig::new()

@@ -2,8 +2,6 @@
 //! with. Needs `python3` with pyarrow and numpy (`scripts/test` installs them); fails, not
 //! skips, without them.
 
-mod common;
-
 use std::path::Path;
 use std::process::Command;
 
@@ -45,7 +43,7 @@ fn pyarrow_reads_every_column_index_and_stat_of_an_export() {
     python_with_pyarrow();
     let tmp = tempfile::tempdir().unwrap();
     let demos = tmp.path().join("demos");
-    common::write_demos(&demos, true);
+    crate::common::write_demos(&demos, true);
     for sensor in [SensorKind::FlexiTac, SensorKind::EFlesh] {
         let out = tmp.path().join(sensor.name());
         lerobot::export(&demos, sensor, &out).unwrap();
@@ -66,7 +64,7 @@ fn the_check_script_catches_a_broken_export() {
     python_with_pyarrow();
     let tmp = tempfile::tempdir().unwrap();
     let (demos, out) = (tmp.path().join("demos"), tmp.path().join("out"));
-    common::write_demos(&demos, false);
+    crate::common::write_demos(&demos, false);
     lerobot::export(&demos, SensorKind::EFlesh, &out).unwrap();
     let path = out.join("meta/stats.json");
     let mut stats: serde_json::Value =

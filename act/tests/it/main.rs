@@ -1,0 +1,7 @@
+//! ACT's integration tests, one test binary: each module is one area, its own doc says what
+//! it checks.
+
+mod common;
+mod model;
+mod torchvision;
+mod train;
