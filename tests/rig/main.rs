@@ -1,7 +1,6 @@
 //! The tests that run emulated devices in real time (`tactx emulate` over pseudo-terminals and
-//! sockets, `tactx record` of two of them), one test binary of their own: beside the CPU-heavy
-//! training tests of `tests/it` the emulators' clocks would skew more than a real rig's, so
-//! these run in their own process, one at a time (`turn`).
+//! sockets, `tactx record` of two of them), in a process of their own, one at a time (`turn`):
+//! beside the CPU-heavy training tests of `tests/it` the two devices' clocks skewed apart.
 
 #[path = "../it/common.rs"]
 mod common;
