@@ -8,5 +8,6 @@ mod export_torch;
 mod parts;
 mod policy_act;
 mod policy_cli;
+mod replay;
 mod reproduce;
 mod train;
