@@ -8,6 +8,7 @@ mod export_torch;
 mod parts;
 mod policy_act;
 mod policy_cli;
+mod policy_flexitac;
 mod replay;
 mod reproduce;
 mod train;

@@ -47,7 +47,7 @@ backbone_blocks = [1, 1, 1, 1]
 tactile_hidden = [16, 32]
 "#;
 
-fn assets() -> PathBuf {
+pub(crate) fn assets() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("assets")
 }
 
@@ -59,7 +59,7 @@ fn tactx(args: &[&str]) -> Command {
 
 /// The preset and its one demonstration, written once per test process (the tests read them,
 /// none writes into them); it succeeds.
-fn demos() -> (&'static Path, &'static Path) {
+pub(crate) fn demos() -> (&'static Path, &'static Path) {
     static DEMOS: OnceLock<(PathBuf, PathBuf)> = OnceLock::new();
     let (cfg, out) = DEMOS.get_or_init(|| {
         let dir = std::env::temp_dir().join(format!("tactx-policy-demos-{}", std::process::id()));
@@ -92,20 +92,20 @@ fn demos_of(dir: &Path, text: &str) -> (PathBuf, PathBuf, String) {
     (cfg, out, ok(&o))
 }
 
-fn policy_config() -> PolicyConfig {
+pub(crate) fn policy_config() -> PolicyConfig {
     Experiment::from_text(PRESET, Path::new("preset.toml"))
         .unwrap()
         .policy
         .unwrap()
 }
 
-fn daimon() -> sensor_models::daimon::DaimonParams {
+pub(crate) fn daimon() -> sensor_models::daimon::DaimonParams {
     let (_, sensors) =
         tactx::policy::load_assets(&tactx::assets::AssetPaths::new(assets())).unwrap();
     sensors.daimon.params().clone()
 }
 
-fn opts() -> PolicyTrainOptions {
+pub(crate) fn opts() -> PolicyTrainOptions {
     PolicyTrainOptions {
         tactx_run: None,
         seed: None,
@@ -120,9 +120,10 @@ fn opts() -> PolicyTrainOptions {
 fn a_small_act_overfits_one_demonstration_and_replays_it_in_closed_loop() {
     let dir = tempfile::tempdir().unwrap();
     let (_, demos) = demos();
-    // Through eFlesh, a sensor without memory. Through FlexiTac, whose film now creeps under
-    // load, the same policy fits to L1 0.04 and fails the replay; with the creep off it
-    // passes (why one demonstration's fit is that sensitive to a 5 % creep is not known).
+    // Through eFlesh, a sensor without memory. Through FlexiTac, whose film creeps under load,
+    // the same policy once failed its replay; `policy_flexitac` is the experiment that looked
+    // into it (it no longer fails; the closed loop drifts from the demonstration before any
+    // touch either way).
     let mut cfg = policy_config();
     cfg.steps = 1200;
     let run = dir.path().join("run");
