@@ -514,3 +514,29 @@ impl FlexiTacDecoder {
         decode_maps(&self.fc, &self.ups, &self.out, z, shape)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use burn::module::Module;
+
+    /// The sizes of the `ci` and `paper` models pinned to the PyTorch mirror of the training
+    /// step that the speed comparison runs (`docs/speed.md`): 1,353,547 and 14,756,403
+    /// trainable parameters there, plus the batch norms' running means and variances (1,392
+    /// and 10,944), which burn's `num_params` counts as well. A change of architecture fails
+    /// here until the mirror is changed with it.
+    #[test]
+    fn the_ci_and_paper_models_have_the_pytorch_mirrors_sizes() {
+        let device = burn::tensor::Device::flex();
+        for (preset, n) in [
+            ("ci.toml", 1_353_547 + 1_392),
+            ("paper.toml", 14_756_403 + 10_944),
+        ] {
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("experiments")
+                .join(preset);
+            let exp = crate::experiment::Experiment::load(&path).unwrap();
+            let model = exp.train.unwrap().model.init(&device);
+            assert_eq!(model.num_params(), n, "{preset}");
+        }
+    }
+}
