@@ -2,7 +2,8 @@
 //! at the shapes of the `ci` and `paper` presets, on burn's flex CPU backend.
 //!
 //! `cargo bench --bench train` (set TACTX_BENCH_PAPER=0 to skip the paper shapes, whose step
-//! takes tens of seconds on a CPU). Throughput is reported as training pairs per second (three
+//! takes tens of seconds on a CPU, or TACTX_BENCH_PAPER=steps:3 for the median of 3 steps; TACTX_BENCH_BACKEND=libtorch for burn's LibTorch backend,
+//! in a build with `--features libtorch`). Throughput is reported as training pairs per second (three
 //! pair datasets x batch size per step).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
@@ -10,7 +11,7 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use burn::prelude::*;
 use tactx::dataset::pairing::PairDataset;
 use tactx::experiment::Experiment;
-use tactx::train::TrainConfig;
+use tactx::train::{Backend, TrainConfig};
 use tactx::train::trainer::{StepBatch, initial_model, optimizer, train_step};
 
 fn preset(name: &str) -> TrainConfig {
@@ -51,9 +52,15 @@ fn batches(cfg: &TrainConfig, device: &Device) -> Vec<StepBatch> {
         .collect()
 }
 
+/// `TACTX_BENCH_BACKEND` (a `--backend` name), flex by default.
+fn backend() -> Backend {
+    let name = std::env::var("TACTX_BENCH_BACKEND").unwrap_or_else(|_| "flex".into());
+    <Backend as clap::ValueEnum>::from_str(&name, true).unwrap()
+}
+
 fn step(c: &mut Criterion, name: &str, samples: usize) {
     let cfg = preset(&format!("{name}.toml"));
-    let device = burn::tensor::Device::flex().autodiff();
+    let device = backend().device().unwrap().autodiff();
     let mut model = Some(initial_model(&cfg, 42, &device));
     let mut optim = optimizer(&cfg);
     let w = cfg.loss.weights(cfg.epochs);
@@ -77,10 +84,43 @@ fn step(c: &mut Criterion, name: &str, samples: usize) {
     g.finish();
 }
 
+/// The median of `n` timed steps after one warm-up step, outside criterion (whose ten
+/// samples at least would take ten minutes at the paper shapes on a CPU): the same count
+/// and statistic as the PyTorch mirror's `--steps n`.
+fn timed_steps(name: &str, n: usize) {
+    let cfg = preset(&format!("{name}.toml"));
+    let device = backend().device().unwrap().autodiff();
+    let mut model = initial_model(&cfg, 42, &device);
+    let mut optim = optimizer(&cfg);
+    let w = cfg.loss.weights(cfg.epochs);
+    let mut times = Vec::new();
+    for k in 0..=n {
+        let b = batches(&cfg, &device);
+        let t = std::time::Instant::now();
+        let (m, terms) = train_step(model, &mut optim, 1e-4, &cfg.loss, w, b);
+        let _ = terms[0].align.clone().into_scalar::<f32>();
+        model = m;
+        if k > 0 {
+            times.push(t.elapsed().as_secs_f64());
+        }
+    }
+    times.sort_by(f64::total_cmp);
+    println!(
+        "train_step/{name} ({:?}): median {:.1} ms/step (min {:.1}, max {:.1}) over {n} steps",
+        backend(),
+        times[n / 2] * 1e3,
+        times[0] * 1e3,
+        times[n - 1] * 1e3
+    );
+}
+
 fn benches(c: &mut Criterion) {
     step(c, "ci", 10);
-    if std::env::var("TACTX_BENCH_PAPER").as_deref() != Ok("0") {
-        step(c, "paper", 10);
+    match std::env::var("TACTX_BENCH_PAPER").as_deref() {
+        Ok("0") => {}
+        // TACTX_BENCH_PAPER=steps:N: the median of N steps instead of criterion's samples.
+        Ok(v) if v.starts_with("steps:") => timed_steps("paper", v[6..].parse().unwrap()),
+        _ => step(c, "paper", 10),
     }
 }
 

@@ -55,6 +55,10 @@ pub enum Backend {
     /// burn's CUDA backend on GPU 0 (cargo feature `cuda`: its build downloads cubecl's LLVM
     /// bundle, so it needs network access at build time; an NVIDIA driver at run time).
     Cuda,
+    /// burn's LibTorch backend on the CPU (cargo feature `libtorch`, deprecated by burn
+    /// 0.22): PyTorch's own kernels under burn's autodiff; builds against a PyTorch 2.9.0
+    /// install (`LIBTORCH_USE_PYTORCH=1`, `docs/speed.md`).
+    Libtorch,
 }
 
 impl Backend {
@@ -84,6 +88,14 @@ impl Backend {
             Backend::Cuda => {
                 bail!("the CUDA backend is not in this build; rebuild with `--features cuda`")
             }
+            #[cfg(feature = "libtorch")]
+            #[allow(deprecated)]
+            Backend::Libtorch => Ok(burn::tensor::Device::libtorch()),
+            #[cfg(not(feature = "libtorch"))]
+            Backend::Libtorch => bail!(
+                "the LibTorch backend is not in this build; rebuild with `--features libtorch` \
+                 (docs/speed.md)"
+            ),
         }
     }
 }
