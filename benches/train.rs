@@ -1,18 +1,19 @@
 //! One TactX training step (a batch from each of D_DE, D_EF and D_FD, forward, backward, Adam)
 //! at the shapes of the `ci` and `paper` presets, on burn's flex CPU backend.
 //!
-//! `cargo bench --bench train` (set TACTX_BENCH_PAPER=0 to skip the paper shapes, whose step
-//! takes tens of seconds on a CPU, or TACTX_BENCH_PAPER=steps:3 for the median of 3 steps; TACTX_BENCH_BACKEND=libtorch for burn's LibTorch backend,
-//! in a build with `--features libtorch`). Throughput is reported as training pairs per second (three
-//! pair datasets x batch size per step).
+//! `cargo bench --bench train`. TACTX_BENCH_PAPER=0 skips the paper shapes, whose step takes
+//! tens of seconds on a CPU; TACTX_BENCH_PAPER=steps:3 times them as the median of 3 steps.
+//! TACTX_BENCH_BACKEND=libtorch runs burn's LibTorch backend, in a build with `--features
+//! libtorch` (docs/speed.md). Throughput is reported as training pairs per second (three pair
+//! datasets x batch size per step).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 
 use burn::prelude::*;
 use tactx::dataset::pairing::PairDataset;
 use tactx::experiment::Experiment;
-use tactx::train::{Backend, TrainConfig};
 use tactx::train::trainer::{StepBatch, initial_model, optimizer, train_step};
+use tactx::train::{Backend, TrainConfig};
 
 fn preset(name: &str) -> TrainConfig {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
