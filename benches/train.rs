@@ -9,9 +9,12 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 
+use burn::optim::ModuleOptimizer;
 use burn::prelude::*;
+use tactx::config::train::Weights;
 use tactx::dataset::pairing::PairDataset;
 use tactx::experiment::Experiment;
+use tactx::train::model::TactxModel;
 use tactx::train::trainer::{StepBatch, initial_model, optimizer, train_step};
 use tactx::train::{Backend, TrainConfig};
 
@@ -59,26 +62,53 @@ fn backend() -> Backend {
     <Backend as clap::ValueEnum>::from_str(&name, true).unwrap()
 }
 
+/// A model of preset `name` on the bench's backend, its optimizer and loss weights.
+struct Run {
+    cfg: TrainConfig,
+    device: Device,
+    model: Option<TactxModel>,
+    optim: ModuleOptimizer,
+    w: Weights,
+}
+
+impl Run {
+    fn new(name: &str) -> Self {
+        let cfg = preset(&format!("{name}.toml"));
+        let device = backend().device().unwrap().autodiff();
+        let model = Some(initial_model(&cfg, 42, &device));
+        let (optim, w) = (optimizer(&cfg), cfg.loss.weights(cfg.epochs));
+        Self {
+            cfg,
+            device,
+            model,
+            optim,
+            w,
+        }
+    }
+
+    fn batches(&self) -> Vec<StepBatch> {
+        batches(&self.cfg, &self.device)
+    }
+
+    /// One step; one value read back so the step is complete, not merely queued.
+    fn step(&mut self, b: Vec<StepBatch>) -> f32 {
+        let model = self.model.take().unwrap();
+        let (m, terms) = train_step(model, &mut self.optim, 1e-4, &self.cfg.loss, self.w, b);
+        self.model = Some(m);
+        terms[0].align.clone().into_scalar::<f32>()
+    }
+}
+
 fn step(c: &mut Criterion, name: &str, samples: usize) {
-    let cfg = preset(&format!("{name}.toml"));
-    let device = backend().device().unwrap().autodiff();
-    let mut model = Some(initial_model(&cfg, 42, &device));
-    let mut optim = optimizer(&cfg);
-    let w = cfg.loss.weights(cfg.epochs);
+    let mut run = Run::new(name);
     let mut g = c.benchmark_group("train_step");
     g.sample_size(samples);
-    g.throughput(Throughput::Elements((3 * cfg.batch_size) as u64));
+    g.throughput(Throughput::Elements((3 * run.cfg.batch_size) as u64));
+    let (cfg, device) = (run.cfg.clone(), run.device.clone());
     g.bench_function(name, |bench| {
         bench.iter_batched(
             || batches(&cfg, &device),
-            |b| {
-                let (m, terms) =
-                    train_step(model.take().unwrap(), &mut optim, 1e-4, &cfg.loss, w, b);
-                // Read one value back so the step is complete, not merely queued.
-                let v = terms[0].align.clone().into_scalar::<f32>();
-                model = Some(m);
-                v
-            },
+            |b| run.step(b),
             criterion::BatchSize::PerIteration,
         )
     });
@@ -89,18 +119,12 @@ fn step(c: &mut Criterion, name: &str, samples: usize) {
 /// samples at least would take ten minutes at the paper shapes on a CPU): the same count
 /// and statistic as the PyTorch mirror's `--steps n`.
 fn timed_steps(name: &str, n: usize) {
-    let cfg = preset(&format!("{name}.toml"));
-    let device = backend().device().unwrap().autodiff();
-    let mut model = initial_model(&cfg, 42, &device);
-    let mut optim = optimizer(&cfg);
-    let w = cfg.loss.weights(cfg.epochs);
+    let mut run = Run::new(name);
     let mut times = Vec::new();
     for k in 0..=n {
-        let b = batches(&cfg, &device);
+        let b = run.batches();
         let t = std::time::Instant::now();
-        let (m, terms) = train_step(model, &mut optim, 1e-4, &cfg.loss, w, b);
-        let _ = terms[0].align.clone().into_scalar::<f32>();
-        model = m;
+        run.step(b);
         if k > 0 {
             times.push(t.elapsed().as_secs_f64());
         }

@@ -116,34 +116,32 @@ pub(crate) fn opts() -> PolicyTrainOptions {
     }
 }
 
-#[test]
-fn a_small_act_overfits_one_demonstration_and_replays_it_in_closed_loop() {
-    let dir = tempfile::tempdir().unwrap();
+/// The small ACT trained 1,200 steps on the one demonstration through `sensor` (raw tokens)
+/// into `dir`/run, which it returns; its training L1 must fall at least 10x.
+pub(crate) fn overfit(dir: &Path, sensor: SensorKind) -> PathBuf {
     let (_, demos) = demos();
-    // Through eFlesh, a sensor without memory. Through FlexiTac, whose film creeps under load,
-    // the same policy once failed its replay; `policy_flexitac` is the experiment that looked
-    // into it (it no longer fails; the closed loop drifts from the demonstration before any
-    // touch either way).
     let mut cfg = policy_config();
     cfg.steps = 1200;
-    let run = dir.path().join("run");
-    let s = train_policy(
-        &cfg,
-        &demos,
-        Variant::Raw,
-        SensorKind::EFlesh,
-        &run,
-        &opts(),
-        &daimon(),
-    )
-    .unwrap();
+    let run = dir.join("run");
+    let s = train_policy(&cfg, demos, Variant::Raw, sensor, &run, &opts(), &daimon()).unwrap();
     assert!(s.finished);
     let (first, last) = (s.metrics[0].l1, s.metrics.last().unwrap().l1);
-    eprintln!("overfitting one demonstration: L1 {first:.4} -> {last:.4}");
+    eprintln!("overfitting one demonstration through {sensor}: L1 {first:.4} -> {last:.4}");
     assert!(
         last * 10.0 <= first,
         "training L1 fell from {first:.4} to {last:.4}, less than 10x"
     );
+    run
+}
+
+#[test]
+fn a_small_act_overfits_one_demonstration_and_replays_it_in_closed_loop() {
+    let dir = tempfile::tempdir().unwrap();
+    // Through eFlesh, a sensor without memory. Through FlexiTac, whose film creeps under load,
+    // the same policy once failed its replay; `policy_flexitac` is the experiment that looked
+    // into it (it no longer fails; the closed loop drifts from the demonstration before any
+    // touch either way).
+    let run = overfit(dir.path(), SensorKind::EFlesh);
     // Rolled out from the demonstration's own scene (episode 0 of the preset's seed).
     let paths = tactx::assets::AssetPaths::new(assets());
     let (arm, sensors) = tactx::policy::load_assets(&paths).unwrap();
@@ -172,7 +170,7 @@ fn a_small_act_overfits_one_demonstration_and_replays_it_in_closed_loop() {
     let o = tactx::policy::rollout::run_episode(&h, &mut policy, 0, false, None).unwrap();
     assert!(
         o.success,
-        "the overfitted policy (L1 {first:.4} -> {last:.4}) failed its own demonstration ({o:?})"
+        "the overfitted policy failed its own demonstration ({o:?})"
     );
 }
 

@@ -14,15 +14,14 @@
 //! policy recovers from its own drift, not what its sensor reads. The earlier failure did not
 //! recur.
 
-use crate::policy_act::{assets, daimon, demos, opts, policy_config};
+use crate::policy_act::{assets, demos, overfit};
 
 use sensor_models::{Observation, SensorKind};
 use sim::arm::{ArmAction, PADDED_DIM};
 use sim::task::{Episode, TaskKind};
-use tactx::imitation::Variant;
 use tactx::imitation::checkpoint::read_policy_meta;
 use tactx::imitation::deploy::{ActPolicy, Execution};
-use tactx::imitation::trainer::{PolicyRun, train_policy};
+use tactx::imitation::trainer::PolicyRun;
 use tactx::policy::rollout::{Harness, Outcome, run_episode};
 use tactx::policy::{Policy, StepInput};
 use tactx::train::Backend;
@@ -71,18 +70,13 @@ fn pressure(o: &Observation) -> f64 {
 }
 
 #[test]
-#[ignore = "an experiment, about 10 minutes on 2 cores: trains a FlexiTac ACT on one \
+#[ignore = "an experiment, about 6 minutes on 2 cores beside a training run: trains a FlexiTac ACT on one \
             demonstration; run with --ignored --nocapture"]
 fn where_a_flexitac_policy_leaves_its_demonstration() {
     let dir = tempfile::tempdir().unwrap();
     let (_, demos) = demos();
-    let mut cfg = policy_config();
-    cfg.steps = 1200;
-    let run = dir.path().join("run");
     let k = SensorKind::FlexiTac;
-    let s = train_policy(&cfg, demos, Variant::Raw, k, &run, &opts(), &daimon()).unwrap();
-    let (first, last) = (s.metrics[0].l1, s.metrics.last().unwrap().l1);
-    eprintln!("FlexiTac, one demonstration: L1 {first:.4} -> {last:.4}");
+    let run = overfit(dir.path(), k);
     let paths = tactx::assets::AssetPaths::new(assets());
     let (arm, sensors) = tactx::policy::load_assets(&paths).unwrap();
     let meta = read_policy_meta(&PolicyRun(run.clone()).policy()).unwrap();
@@ -142,7 +136,6 @@ fn where_a_flexitac_policy_leaves_its_demonstration() {
     };
     report("live FlexiTac", &live);
     report("fed the demonstration's FlexiTac frames", &fed);
-    assert!(last * 10.0 <= first, "L1 fell from {first:.4} to {last:.4}");
     assert!(
         live.success && fed.success,
         "the finding above no longer holds"

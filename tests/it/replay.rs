@@ -4,7 +4,7 @@
 //! demonstration and still fails it in closed loop therefore fails for what it does, not
 //! because the harness shows it another episode.
 
-use std::path::{Path, PathBuf};
+use crate::policy_act::assets;
 
 use sensor_models::SensorKind;
 use sim::arm::ArmAction;
@@ -50,10 +50,6 @@ impl Policy for Replay {
         self.step += 1;
         a
     }
-}
-
-fn assets() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets")
 }
 
 #[test]
