@@ -334,6 +334,18 @@ impl TrainData {
         norm: &Normalization,
         device: &Device,
     ) -> [Tensor<4>; 2] {
+        self.batch_data(pair, frames, norm)
+            .map(|x| Tensor::from_data(x, device))
+    }
+
+    /// [`TrainData::batch`] before it is put on a device: host data, which another thread can
+    /// prepare while the device steps (the trainer loads the next step's batches so).
+    pub fn batch_data(
+        &self,
+        pair: PairDataset,
+        frames: &[FrameRef],
+        norm: &Normalization,
+    ) -> [TensorData; 2] {
         let obs: Vec<[Observation; 2]> = frames
             .par_iter()
             .map(|f| self.observations(pair, *f))
@@ -341,7 +353,7 @@ impl TrainData {
         let sensors = pair.sensors();
         [0, 1].map(|side| {
             let items: Vec<&Observation> = obs.iter().map(|o| &o[side]).collect();
-            inputs(sensors[side], &items, norm, self.daimon_resolution, device)
+            inputs_data(sensors[side], &items, norm, self.daimon_resolution)
         })
     }
 }
@@ -383,6 +395,16 @@ pub fn inputs(
     daimon_resolution: usize,
     device: &Device,
 ) -> Tensor<4> {
+    Tensor::from_data(inputs_data(kind, items, norm, daimon_resolution), device)
+}
+
+/// [`inputs`] as host data.
+pub fn inputs_data(
+    kind: SensorKind,
+    items: &[&Observation],
+    norm: &Normalization,
+    daimon_resolution: usize,
+) -> TensorData {
     let per: Vec<Vec<f32>> = items
         .par_iter()
         .map(|o| normalized(kind, o, norm, daimon_resolution))
@@ -393,7 +415,7 @@ pub fn inputs(
         SensorKind::FlexiTac => [items.len(), 1, FLEXITAC_ROWS, FLEXITAC_COLS],
     };
     let flat: Vec<f32> = per.into_iter().flatten().collect();
-    Tensor::from_data(TensorData::new(flat, shape), device)
+    TensorData::new(flat, shape)
 }
 
 /// One observation normalized, flattened in tensor order. Panics if `o` is not of `kind`

@@ -197,9 +197,52 @@ fn epoch_batches(
 }
 
 /// Standard normal noise [n, d] from a seeded generator.
-fn noise(r: &mut ChaCha8Rng, n: usize, d: usize, device: &Device) -> Tensor<2> {
+fn noise(r: &mut ChaCha8Rng, n: usize, d: usize) -> TensorData {
     let v: Vec<f32> = (0..n * d).map(|_| StandardNormal.sample(r)).collect();
-    Tensor::from_data(TensorData::new(v, [n, d]), device)
+    TensorData::new(v, [n, d])
+}
+
+/// A [`StepBatch`] as host data, before it is put on the device.
+struct HostBatch {
+    pair: PairDataset,
+    x: [TensorData; 2],
+    eps: [TensorData; 2],
+}
+
+impl HostBatch {
+    fn on(self, device: &Device) -> StepBatch {
+        StepBatch {
+            pair: self.pair,
+            x: self.x.map(|x| Tensor::from_data(x, device)),
+            eps: self.eps.map(|e| Tensor::from_data(e, device)),
+        }
+    }
+}
+
+/// Step `step` of `epoch`'s batches of every selected pair dataset, from `plans` (per pair
+/// dataset, per step, its frames), with their reparameterization noise: `step + 1` seeds the
+/// step's noise stream, drawn pair dataset by pair dataset, two sensors each.
+#[allow(clippy::too_many_arguments)]
+fn host_batches(
+    data: &TrainData,
+    plans: &[Vec<Vec<FrameRef>>],
+    norm: &Normalization,
+    sizes: &[usize],
+    d: usize,
+    seed: u64,
+    epoch: usize,
+    step: usize,
+) -> Vec<HostBatch> {
+    let mut r = rng(seed, epoch, step + 1, 0);
+    data.pairs
+        .iter()
+        .enumerate()
+        .map(|(k, p)| HostBatch {
+            pair: p.pair,
+            x: data.batch_data(p.pair, &plans[k][step], norm),
+            eps: [noise(&mut r, sizes[k], d), noise(&mut r, sizes[k], d)],
+        })
+        .collect()
 }
 
 /// The loss terms of one batch of one pair dataset. `eps` is the reparameterization noise
@@ -596,31 +639,34 @@ pub fn train(
             .map(|(k, p)| epoch_batches(&p.train, sizes[k], steps, seed, epoch, k))
             .collect();
         let mut accs: Vec<Acc> = data.pairs.iter().map(|_| Acc::default()).collect();
-        // `step` also seeds the step's noise, so it is an index and not an iterator item.
-        #[allow(clippy::needless_range_loop)]
-        for step in 0..steps {
-            let mut r = rng(seed, epoch, step + 1, 0);
-            let batches: Vec<StepBatch> = data
-                .pairs
-                .iter()
-                .enumerate()
-                .map(|(k, p)| StepBatch {
-                    pair: p.pair,
-                    x: data.batch(p.pair, &plans[k][step], &norm, &ad),
-                    eps: [
-                        noise(&mut r, sizes[k], d, &ad),
-                        noise(&mut r, sizes[k], d, &ad),
-                    ],
-                })
-                .collect();
-            let terms;
-            (model, terms) =
-                train_step(model, &mut optim, cfg.learning_rate, &cfg.loss, w, batches);
-            for (k, t) in terms.iter().enumerate() {
-                accs[k].add(t, w, 1.0);
+        // The next step's batches are read, normalized and drawn on a second thread while the
+        // device runs this one (the same data in the same order: the result does not change).
+        model = std::thread::scope(|scope| {
+            let mut model = model;
+            let (tx, rx) = std::sync::mpsc::sync_channel(1);
+            let (plans, norm, data, sizes) = (&plans, &norm, &data, &sizes);
+            scope.spawn(move || {
+                for step in 0..steps {
+                    if tx
+                        .send(host_batches(data, plans, norm, sizes, d, seed, epoch, step))
+                        .is_err()
+                    {
+                        break;
+                    }
+                }
+            });
+            for host in rx.iter().take(steps) {
+                let batches: Vec<StepBatch> = host.into_iter().map(|h| h.on(&ad)).collect();
+                let terms;
+                (model, terms) =
+                    train_step(model, &mut optim, cfg.learning_rate, &cfg.loss, w, batches);
+                for (k, t) in terms.iter().enumerate() {
+                    accs[k].add(t, w, 1.0);
+                }
+                bar.inc(1);
             }
-            bar.inc(1);
-        }
+            model
+        });
         let train: BTreeMap<PairDataset, TermMeans> = data
             .pairs
             .iter()
@@ -755,7 +801,9 @@ mod tests {
         };
         let mut r = rng(1, 0, 1, 0);
         let eps: Vec<[Tensor<2>; 2]> = (0..3)
-            .map(|_| [0, 1].map(|_| noise(&mut r, n, cfg.model.latent_dim, &device)))
+            .map(|_| {
+                [0, 1].map(|_| Tensor::from_data(noise(&mut r, n, cfg.model.latent_dim), &device))
+            })
             .collect();
         let batches = || -> Vec<StepBatch> {
             PairDataset::ALL
