@@ -18,6 +18,7 @@
 //! durable state. The report is rebuilt every time from the evaluations.
 
 mod figures;
+mod jobs;
 mod paper;
 mod report;
 mod scaling;
@@ -60,6 +61,9 @@ pub struct ReproduceOptions {
     pub seeds: Option<Vec<u64>>,
     /// Leave out the policy stage even when the preset has `[policy.study]`.
     pub skip_policy: bool,
+    /// Training runs (each with its evaluation) at a time, each on its share of the cores
+    /// (`jobs.rs`); 1 runs them one after the other. The results are the same either way.
+    pub jobs: usize,
 }
 
 /// Wall time of one stage.
@@ -77,8 +81,13 @@ pub struct StageTime {
 
 /// The stages of one invocation, with the wall time of each stage's last run kept in
 /// `OUT/stages.json` (rewritten after every stage, so an interruption keeps what ran).
+/// Shared by the runs that train at the same time (`--jobs`), so it records through `&self`.
 struct Stages {
     path: PathBuf,
+    inner: std::sync::Mutex<StagesInner>,
+}
+
+struct StagesInner {
     last: BTreeMap<String, f64>,
     list: Vec<StageTime>,
 }
@@ -89,23 +98,35 @@ impl Stages {
         let last = crate::train::read_json(&path).unwrap_or_default();
         Self {
             path,
-            last,
-            list: Vec::new(),
+            inner: std::sync::Mutex::new(StagesInner {
+                last,
+                list: Vec::new(),
+            }),
         }
     }
 
-    fn record(&mut self, stage: String, seconds: f64, skipped: bool) -> Result<()> {
+    fn record(&self, stage: String, seconds: f64, skipped: bool) -> Result<()> {
+        let mut s = self.inner.lock().expect("no stage recording panicked");
         if !skipped {
-            self.last.insert(stage.clone(), seconds);
-            write_json(&self.path, &self.last)?;
+            s.last.insert(stage.clone(), seconds);
+            write_json(&self.path, &s.last)?;
         }
-        self.list.push(StageTime {
-            last_run_seconds: self.last.get(&stage).copied(),
+        let last_run_seconds = s.last.get(&stage).copied();
+        s.list.push(StageTime {
+            last_run_seconds,
             stage,
             seconds,
             skipped,
         });
         Ok(())
+    }
+
+    /// This invocation's stages, in the order they finished.
+    fn into_list(self) -> Vec<StageTime> {
+        self.inner
+            .into_inner()
+            .expect("no stage recording panicked")
+            .list
     }
 }
 
@@ -166,7 +187,7 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
         bail!("no training seed given");
     }
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
-    let mut stages = Stages::open(out);
+    let stages = Stages::open(out);
 
     // 1. The dataset.
     let data_dir = out.join("dataset");
@@ -228,8 +249,7 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
             jobs.push((seed, o, true));
         }
     }
-    let mut evals: BTreeMap<(u64, Objective, bool), RunEvaluation> = BTreeMap::new();
-    for &(seed, o, transitive) in &jobs {
+    let job = |ctx: &Stage, (seed, o, transitive): (u64, Objective, bool)| {
         let mut cfg = train_cfg.clone();
         cfg.loss.objective = o;
         cfg.pairs = if transitive {
@@ -238,14 +258,22 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
             PairDataset::ALL.to_vec()
         };
         let dir = run_dir(out, seed, o, transitive);
-        ctx.train(&mut stages, &dir, &cfg, seed)?;
-        let e = ctx.evaluate(&mut stages, &dir)?;
-        evals.insert((seed, o, transitive), e);
-    }
+        ctx.train(&stages, &dir, &cfg, seed)?;
+        ctx.evaluate(&stages, &dir)
+    };
+    let evals: Evals = if opts.jobs <= 1 {
+        let mut evals = Evals::new();
+        for &j in &jobs {
+            evals.insert(j, job(&ctx, j)?);
+        }
+        evals
+    } else {
+        jobs::run_parallel(&ctx, &jobs, opts.jobs, job)?
+    };
 
     // The scaling curves, at the first seed.
     let scaling = match &rcfg.scaling {
-        Some(sc) => Some(scaling::run(&ctx, &mut stages, sc, train_cfg, seeds[0])?),
+        Some(sc) => Some(scaling::run(&ctx, &stages, sc, train_cfg, seeds[0])?),
         None => None,
     };
 
@@ -300,7 +328,7 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
         scaling::figures(sc, &out.join("figures"))?;
     }
     stages.record("report".into(), t.elapsed().as_secs_f64(), false)?;
-    report.stages = stages.list;
+    report.stages = stages.into_list();
     write_json(&out.join("report.json"), &report)?;
     crate::dataset::atomic::write(&out.join("report.md"), markdown(&report).as_bytes())
         .with_context(|| format!("{}: cannot write", out.join("report.md").display()))?;
@@ -395,6 +423,11 @@ impl Stage<'_> {
         }
     }
 
+    /// Whether the trainer draws its progress bar: not while runs share the terminal.
+    fn bars(&self) -> bool {
+        self.opts.progress && self.opts.jobs <= 1
+    }
+
     fn label(&self, run: &Path) -> String {
         run.strip_prefix(self.out)
             .unwrap_or(run)
@@ -406,7 +439,7 @@ impl Stage<'_> {
     /// run); an evaluation of an earlier state of the run is dropped.
     fn train(
         &self,
-        stages: &mut Stages,
+        stages: &Stages,
         run: &Path,
         cfg: &crate::train::TrainConfig,
         seed: u64,
@@ -441,7 +474,7 @@ impl Stage<'_> {
                 resume: true,
                 stop_after: None,
                 backend: self.opts.backend,
-                progress: self.opts.progress,
+                progress: self.bars(),
             },
         )?;
         if !s.finished {
@@ -469,7 +502,7 @@ impl Stage<'_> {
     }
 
     /// The evaluation of `run`: the finished one if it has the same settings, else a new one.
-    fn evaluate(&self, stages: &mut Stages, run: &Path) -> Result<RunEvaluation> {
+    fn evaluate(&self, stages: &Stages, run: &Path) -> Result<RunEvaluation> {
         let label = self.label(run);
         let path = eval::eval_dir(run).join("evaluation.json");
         let t = Instant::now();

@@ -47,7 +47,7 @@ pub struct Scaling {
 /// Trains and evaluates every point of `sc` at `seed` (each resumable like the study's runs).
 pub(super) fn run(
     ctx: &Stage,
-    stages: &mut Stages,
+    stages: &Stages,
     sc: &ScalingConfig,
     base: TrainConfig,
     seed: u64,
@@ -72,7 +72,7 @@ pub(super) fn run(
         .join("runs")
         .join(format!("seed-{seed}"))
         .join("scaling");
-    let mut point = |trajectories: Option<usize>, steps: usize, name: String| -> Result<_> {
+    let point = |trajectories: Option<usize>, steps: usize, name: String| -> Result<_> {
         let mut c = cfg.clone();
         c.train_trajectories = trajectories;
         c.steps_per_epoch = Some(per_epoch(steps));

@@ -66,9 +66,14 @@ fn assets() -> String {
 }
 
 fn reproduce(preset: &Path, out: &Path) -> std::process::Output {
+    reproduce_with(preset, out, &[])
+}
+
+fn reproduce_with(preset: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
     Command::new(exe())
         .args(["reproduce", "--config", preset.to_str().unwrap()])
         .args(["--out", out.to_str().unwrap(), "--assets", &assets()])
+        .args(extra)
         .output()
         .unwrap()
 }
@@ -240,21 +245,33 @@ fn reproduce_writes_a_complete_report_and_resumes() {
     );
     assert_eq!(again["variants"], r["variants"]);
 
-    // An interrupted run (final model not yet written) and a lost evaluation restart
-    // cleanly, to the same numbers; each run is evaluated as soon as it is trained.
+    // Interrupted runs (final model not yet written) and a lost evaluation restart
+    // cleanly, to the same numbers; each run is evaluated as soon as it is trained. Redone
+    // two at a time on one thread each (`--jobs 2`), the numbers are still the same to the
+    // bit as those of the runs trained one after the other on every core.
     let run = out.join("runs/seed-2/l2_align");
-    std::fs::remove_file(run.join("model.safetensors")).unwrap();
-    std::fs::remove_dir_all(run.join("encoders")).unwrap();
+    for dir in [&run, &out.join("runs/seed-1/recon_only")] {
+        std::fs::remove_file(dir.join("model.safetensors")).unwrap();
+        std::fs::remove_dir_all(dir.join("encoders")).unwrap();
+    }
     std::fs::remove_file(out.join("runs/seed-1/tactx/eval/evaluation.json")).unwrap();
-    ok(&reproduce(&preset, &out));
+    ok(&reproduce_with(
+        &preset,
+        &out,
+        &["--jobs", "2", "--threads", "2"],
+    ));
     let third = read(&out.join("report.json"));
+    let mut redone_third = redone(&third);
+    assert_eq!(redone_third.pop(), Some("report"));
+    redone_third.sort();
     assert_eq!(
-        redone(&third),
+        redone_third,
         [
+            "evaluate runs/seed-1/recon_only",
             "evaluate runs/seed-1/tactx",
-            "train runs/seed-2/l2_align",
             "evaluate runs/seed-2/l2_align",
-            "report"
+            "train runs/seed-1/recon_only",
+            "train runs/seed-2/l2_align",
         ]
     );
     assert_eq!(third["variants"], r["variants"]);
