@@ -10,6 +10,7 @@
 //! latter for comparison, and a GPU backend is one more feature and one more match arm in
 //! [`Backend::device`].
 
+mod batches;
 pub mod checkpoint;
 pub mod data;
 pub mod diagnose;
