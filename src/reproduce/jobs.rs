@@ -14,12 +14,8 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use anyhow::{Context, Result};
 
-use super::{Evals, Stage};
+use super::{Evals, Job, Stage};
 use crate::eval::RunEvaluation;
-use crate::train::loss::Objective;
-
-/// One training run of the study: seed, objective, trained on D_DE + D_EF only.
-pub(super) type Job = (u64, Objective, bool);
 
 /// Runs every job with `workers` at a time. On an error the workers take no new job, the
 /// runs under way finish, and the error of the earliest job in the list is returned.

@@ -240,7 +240,7 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
 
     // 2. Training runs, each evaluated (3.) as soon as it is trained, so that a study
     // stopped part-way holds finished, evaluated runs (what `scripts/keep-results` keeps).
-    let mut jobs: Vec<(u64, Objective, bool)> = Vec::new();
+    let mut jobs: Vec<Job> = Vec::new();
     for &seed in &seeds {
         for &o in &rcfg.variants {
             jobs.push((seed, o, false));
@@ -249,7 +249,7 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
             jobs.push((seed, o, true));
         }
     }
-    let job = |ctx: &Stage, (seed, o, transitive): (u64, Objective, bool)| {
+    let job = |ctx: &Stage, (seed, o, transitive): Job| {
         let mut cfg = train_cfg.clone();
         cfg.loss.objective = o;
         cfg.pairs = if transitive {
@@ -335,7 +335,10 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
     Ok(report)
 }
 
-pub(super) type Evals = BTreeMap<(u64, Objective, bool), RunEvaluation>;
+/// One training run of the study: seed, objective, trained on D_DE + D_EF only.
+pub(super) type Job = (u64, Objective, bool);
+
+pub(super) type Evals = BTreeMap<Job, RunEvaluation>;
 
 fn build_report(
     preset: &Path,

@@ -27,7 +27,7 @@ use burn::prelude::*;
 use sensor_models::SensorKind;
 use serde::{Deserialize, Serialize};
 
-use super::batches::{epoch_batches, host_batches, noise, rng};
+use super::batches::{epoch_batches, host_batches};
 use super::checkpoint;
 use super::data::{FrameRef, Normalization, TrainData, read_normalization};
 use super::diagnose::{Diagnoser, LatentDiagnostics};
@@ -637,6 +637,7 @@ pub fn train(
 
 #[cfg(test)]
 mod tests {
+    use super::super::batches::{noise, rng};
     use super::*;
     use crate::train::checkpoint::tests::tiny;
 
