@@ -22,6 +22,7 @@ pub mod experiment;
 pub mod figures;
 pub mod grasp;
 pub mod imitation;
+pub mod parallel;
 pub mod policy;
 pub mod probe;
 pub mod record;

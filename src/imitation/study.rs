@@ -37,8 +37,11 @@ pub struct StudyOptions {
     pub assets: AssetPaths,
     /// Backend.
     pub backend: Backend,
-    /// Progress on the terminal.
+    /// Progress on the terminal (the trainer's bar only while one piece runs at a time).
     pub progress: bool,
+    /// Policy trainings, and then deployments, at a time, each on its share of the cores
+    /// (`crate::parallel`); the scores are the same as one at a time.
+    pub jobs: usize,
 }
 
 /// One deployment's score.
@@ -113,15 +116,15 @@ fn policy_dir(root: &Path, task: TaskKind, v: Variant, s: SensorKind, run: usize
         .join(format!("run-{run}"))
 }
 
-/// Runs the stage into `out/policy` (`record(stage, seconds, skipped)` logs each piece) with
-/// the TactX encoders of `tactx_run`.
+/// Runs the stage into `out/policy` (`record(stage, seconds, skipped)` logs each piece, from
+/// the worker that ran it when `opts.jobs` > 1) with the TactX encoders of `tactx_run`.
 pub fn run_study(
     exp: &Experiment,
     preset_text: &str,
     out: &Path,
     tactx_run: &Path,
     opts: &StudyOptions,
-    record: &mut dyn FnMut(String, f64, bool) -> Result<()>,
+    record: &(dyn Fn(String, f64, bool) -> Result<()> + Sync),
 ) -> Result<PolicyStudyReport> {
     let cfg = exp.policy.clone().unwrap_or_default();
     let Some(study) = cfg.study.clone() else {
@@ -193,12 +196,11 @@ pub fn run_study(
             }
         }
     }
-    for &(task, v, s, r) in &jobs {
+    let train = |&(task, v, s, r): &(TaskKind, Variant, SensorKind, usize)| -> Result<()> {
         let dir = policy_dir(&root, task, v, s, r);
         let label = format!("policy train {task} {v} {s} run {r}");
         if PolicyRun(dir.clone()).policy().exists() {
-            record(label, 0.0, true)?;
-            continue;
+            return record(label, 0.0, true);
         }
         let t = Instant::now();
         let o = PolicyTrainOptions {
@@ -207,16 +209,18 @@ pub fn run_study(
             resume: PolicyRun(dir.clone()).run_json().exists(),
             stop_after: None,
             backend: opts.backend,
-            progress: opts.progress,
+            progress: opts.progress && opts.jobs <= 1,
         };
         let demos = root.join("demos").join(task.name());
         train_policy(&cfg, &demos, v, s, &dir, &o, sensors.daimon.params())
             .with_context(|| label.clone())?;
-        record(label, t.elapsed().as_secs_f64(), false)?;
-    }
+        record(label, t.elapsed().as_secs_f64(), false)
+    };
+    crate::parallel::map(&jobs, opts.jobs, train)?;
 
-    // Deployments.
-    let mut scores = Vec::new();
+    // Deployments: every policy in every setting it is scored in, with its own sensor and,
+    // where the variant transfers, every other.
+    let mut deployments = Vec::new();
     for &setting in &settings {
         for &(task, v, s, r) in jobs.iter().filter(|j| j.0 == base_task(setting)) {
             let deploys: Vec<SensorKind> = if v.transfers() && v != Variant::Vision {
@@ -224,44 +228,48 @@ pub fn run_study(
             } else {
                 vec![s]
             };
-            let dir = policy_dir(&root, task, v, s, r);
             for d in deploys {
-                let file = dir.join("eval").join(format!("{setting}-{d}.json"));
-                let label = format!("policy eval {setting} {v} {s}->{d} run {r}");
-                let rep: EvalReport = if file.exists() {
-                    record(label, 0.0, true)?;
-                    read_json(&file)?
-                } else {
-                    let t = Instant::now();
-                    let (rep, _) = evaluate_policy(
-                        &dir,
-                        Some(d),
-                        Some(setting.name()),
-                        study.rollouts,
-                        None,
-                        None,
-                        None,
-                        opts.backend,
-                        &opts.assets,
-                    )
-                    .with_context(|| label.clone())?;
-                    std::fs::create_dir_all(dir.join("eval"))?;
-                    write_json(&file, &rep)?;
-                    record(label, t.elapsed().as_secs_f64(), false)?;
-                    rep
-                };
-                scores.push(Score {
-                    setting: setting.name().into(),
-                    variant: v,
-                    source: s,
-                    deploy: d,
-                    run: r,
-                    successes: rep.successes,
-                    rollouts: rep.episodes,
-                });
+                deployments.push((setting, (task, v, s, r), d));
             }
         }
     }
+    let deploy = |&(setting, (task, v, s, r), d): &(TaskKind, _, SensorKind)| -> Result<Score> {
+        let dir = policy_dir(&root, task, v, s, r);
+        let file = dir.join("eval").join(format!("{setting}-{d}.json"));
+        let label = format!("policy eval {setting} {v} {s}->{d} run {r}");
+        let rep: EvalReport = if file.exists() {
+            record(label, 0.0, true)?;
+            read_json(&file)?
+        } else {
+            let t = Instant::now();
+            let (rep, _) = evaluate_policy(
+                &dir,
+                Some(d),
+                Some(setting.name()),
+                study.rollouts,
+                None,
+                None,
+                None,
+                opts.backend,
+                &opts.assets,
+            )
+            .with_context(|| label.clone())?;
+            std::fs::create_dir_all(dir.join("eval"))?;
+            write_json(&file, &rep)?;
+            record(label, t.elapsed().as_secs_f64(), false)?;
+            rep
+        };
+        Ok(Score {
+            setting: setting.name().into(),
+            variant: v,
+            source: s,
+            deploy: d,
+            run: r,
+            successes: rep.successes,
+            rollouts: rep.episodes,
+        })
+    };
+    let scores = crate::parallel::map(&deployments, opts.jobs, deploy)?;
     // One recorded rollout per setting: the first transfer of the first policy that
     // transfers (else the first in-domain one), for rerun.
     #[allow(unused_mut)]

@@ -18,7 +18,6 @@
 //! durable state. The report is rebuilt every time from the evaluations.
 
 mod figures;
-mod jobs;
 mod paper;
 mod report;
 mod scaling;
@@ -62,7 +61,7 @@ pub struct ReproduceOptions {
     /// Leave out the policy stage even when the preset has `[policy.study]`.
     pub skip_policy: bool,
     /// Training runs (each with its evaluation) at a time, each on its share of the cores
-    /// (`jobs.rs`); 1 runs them one after the other. The results are the same either way.
+    /// (`crate::parallel`); 1 runs them one after the other. The results are the same either way.
     pub jobs: usize,
 }
 
@@ -249,7 +248,7 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
             jobs.push((seed, o, true));
         }
     }
-    let job = |ctx: &Stage, (seed, o, transitive): Job| {
+    let job = |&(seed, o, transitive): &Job| {
         let mut cfg = train_cfg.clone();
         cfg.loss.objective = o;
         cfg.pairs = if transitive {
@@ -261,15 +260,9 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
         ctx.train(&stages, &dir, &cfg, seed)?;
         ctx.evaluate(&stages, &dir)
     };
-    let evals: Evals = if opts.jobs <= 1 {
-        let mut evals = Evals::new();
-        for &j in &jobs {
-            evals.insert(j, job(&ctx, j)?);
-        }
-        evals
-    } else {
-        jobs::run_parallel(&ctx, &jobs, opts.jobs, job)?
-    };
+    // `--jobs N`: N runs at a time, each on its share of the cores (crate::parallel).
+    let results = crate::parallel::map(&jobs, opts.jobs, job)?;
+    let evals: Evals = jobs.iter().copied().zip(results).collect();
 
     // The scaling curves, at the first seed.
     let scaling = match &rcfg.scaling {
@@ -294,20 +287,16 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
                 assets: opts.assets.clone(),
                 backend: opts.backend,
                 progress: opts.progress,
+                jobs: opts.jobs,
             };
-            let mut record = |s: String, t: f64, k: bool| {
+            let record = |s: String, t: f64, k: bool| {
                 if !k {
                     ctx.say(format!("{s}: {t:.1} s"));
                 }
                 stages.record(s, t, k)
             };
             Some(crate::imitation::study::run_study(
-                &exp,
-                &text_str,
-                out,
-                &tactx,
-                &sopts,
-                &mut record,
+                &exp, &text_str, out, &tactx, &sopts, &record,
             )?)
         }
         _ => None,

@@ -34,7 +34,8 @@ pub(crate) fn save<M: ModuleSnapshot>(
         for (k, v) in metadata {
             store = store.metadata(*k, v.clone());
         }
-        module.save_into(&mut store).map_err(|e| e.to_string())
+        module.save_into(&mut store).map_err(|e| e.to_string())?;
+        canonical_header(tmp).map_err(|e| e.to_string())
     })
     .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", path.display()))?;
     // The store may create its file owner-only; a model file is as readable as any other
@@ -45,6 +46,41 @@ pub(crate) fn save<M: ModuleSnapshot>(
         std::fs::set_permissions(path, std::fs::Permissions::from_mode(0o644))
             .with_context(|| format!("{}: cannot set permissions", path.display()))?;
     }
+    Ok(())
+}
+
+/// Rewrites the JSON header of the safetensors file `path` with its keys sorted. The store
+/// hands its metadata to the writer as a hash map, whose order changes from one process to
+/// the next, so two runs that train the same weights would write files that differ in their
+/// header; sorted, the same weights and metadata are the same bytes. The sorted header has
+/// the same length (the same compact JSON, reordered), so the tensors' offsets, which count
+/// from the header's end, are unchanged.
+fn canonical_header(path: &Path) -> Result<()> {
+    use std::io::{Read, Seek, SeekFrom, Write};
+    let mut f = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .open(path)?;
+    let mut len = [0u8; 8];
+    f.read_exact(&mut len)?;
+    let n = usize::try_from(u64::from_le_bytes(len))?;
+    let mut header = vec![0u8; n];
+    f.read_exact(&mut header)?;
+    // The header is JSON padded with spaces to an 8-byte boundary.
+    let json = header.trim_ascii_end();
+    // serde_json's map is ordered by key (the crate's `preserve_order` feature is off).
+    let value: serde_json::Value = serde_json::from_slice(json)?;
+    let sorted = serde_json::to_vec(&value)?;
+    if sorted.len() != json.len() {
+        bail!(
+            "{}: the sorted header is {} bytes, the written one {}",
+            path.display(),
+            sorted.len(),
+            json.len()
+        );
+    }
+    f.seek(SeekFrom::Start(8))?;
+    f.write_all(&sorted)?;
     Ok(())
 }
 
@@ -366,6 +402,13 @@ pub(crate) mod tests {
             back.branch(SensorKind::EFlesh).encoder.forward(x),
         );
         assert_eq!(rows(a.mu), rows(b.mu));
+        // The same weights are the same bytes, whatever order the store's metadata map
+        // takes (a fresh map, with a fresh hash seed, every save).
+        let first = std::fs::read(&path).unwrap();
+        for _ in 0..4 {
+            save_model(&model, &cfg, &path).unwrap();
+            assert!(std::fs::read(&path).unwrap() == first, "the bytes changed");
+        }
         let other = ModelConfig {
             latent_dim: 8,
             ..tiny()

@@ -494,14 +494,16 @@ fn the_study_scores_every_deployment_and_lays_out_the_papers_tables() {
         assets: tactx::assets::AssetPaths::new(assets()),
         backend: Backend::Flex,
         progress: false,
+        jobs: 1,
     };
-    let mut log = Vec::new();
-    let mut record = |s: String, _: f64, skipped: bool| {
-        log.push((s, skipped));
+    let log = std::sync::Mutex::new(Vec::new());
+    let record = |s: String, _: f64, skipped: bool| {
+        log.lock().unwrap().push((s, skipped));
         Ok(())
     };
-    let r = tactx::imitation::study::run_study(&exp, &text, dir.path(), &tactx, &opts, &mut record)
+    let r = tactx::imitation::study::run_study(&exp, &text, dir.path(), &tactx, &opts, &record)
         .unwrap();
+    let log = log.into_inner().unwrap();
     // Vision once (its score stands for every direction); TactX from each source to both.
     let mut got: Vec<String> = r
         .scores
@@ -564,17 +566,38 @@ fn the_study_scores_every_deployment_and_lays_out_the_papers_tables() {
     assert!(md.contains(&row), "{row} missing:\n{md}");
     assert_eq!(r.recordings.len(), 2, "one per setting");
     // A rerun skips every finished piece.
-    let mut log2 = Vec::new();
-    let mut record2 = |s: String, _: f64, skipped: bool| {
-        log2.push((s, skipped));
+    let log2 = std::sync::Mutex::new(Vec::new());
+    let record2 = |s: String, _: f64, skipped: bool| {
+        log2.lock().unwrap().push((s, skipped));
         Ok(())
     };
-    let r2 =
-        tactx::imitation::study::run_study(&exp, &text, dir.path(), &tactx, &opts, &mut record2)
-            .unwrap();
+    let r2 = tactx::imitation::study::run_study(&exp, &text, dir.path(), &tactx, &opts, &record2)
+        .unwrap();
+    let log2 = log2.into_inner().unwrap();
     assert_eq!(r2, r);
     assert!(log2.iter().all(|(_, skipped)| *skipped), "{log2:?}");
     assert_eq!(log2.len(), log.len());
+    // Two pieces at a time on one thread each (`--jobs 2`), in a new folder with the same
+    // TactX encoders: every policy, score and recorded rollout is the same to the bit.
+    let par = dir.path().join("par");
+    let popts = tactx::imitation::study::StudyOptions { jobs: 2, ..opts };
+    let quiet = |_: String, _: f64, _: bool| Ok(());
+    let r3 = tactx::imitation::study::run_study(&exp, &text, &par, &tactx, &popts, &quiet).unwrap();
+    assert_eq!(r3, r);
+    for run in [
+        "pick_and_place/vision/run-0",
+        "pick_and_place/tactx-flexitac/run-0",
+    ] {
+        // The policy file (ACT weights and header, sorted) to the byte.
+        let weights = |root: &Path| {
+            let file = root
+                .join("policy/runs")
+                .join(run)
+                .join("policy.safetensors");
+            std::fs::read(file).unwrap()
+        };
+        assert!(weights(&par) == weights(dir.path()), "{run}: other bytes");
+    }
 }
 
 #[test]
