@@ -113,9 +113,9 @@ pub struct ReproduceArgs {
     /// Leave out the policy stage (the preset's [policy.study]).
     #[arg(long)]
     skip_policy: bool,
-    /// Training runs (each with its evaluation) at a time, the cores shared out between them
-    /// (2 on a 2-core machine: one thread each). The results are the same as one at a time;
-    /// the memory is that many runs'.
+    /// Training runs (each with its evaluation), and then the policy stage's trainings and
+    /// deployments, at a time, the cores shared out between them (2 on a 2-core machine: one
+    /// thread each). The results are the same as one at a time; the memory is that many runs'.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..))]
     jobs: u16,
 }

@@ -60,8 +60,9 @@ pub struct ReproduceOptions {
     pub seeds: Option<Vec<u64>>,
     /// Leave out the policy stage even when the preset has `[policy.study]`.
     pub skip_policy: bool,
-    /// Training runs (each with its evaluation) at a time, each on its share of the cores
-    /// (`crate::parallel`); 1 runs them one after the other. The results are the same either way.
+    /// Training runs (each with its evaluation), and then policy trainings and deployments,
+    /// at a time, each on its share of the cores (`crate::parallel`); 1 runs them one after
+    /// the other. The results are the same either way.
     pub jobs: usize,
 }
 
