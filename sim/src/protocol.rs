@@ -133,7 +133,10 @@ pub struct ProtocolConfig {
     /// about this fraction of `2 mu F / k_fixture` on the pads.
     pub slip_excess: [f64; 2],
     /// Half-range of the hand's twist about the grasp axis in the stable phase (rad)
-    /// (default: 0, no torsion; uniform). The fixture holds the object's rotation, so the
+    /// (default: 4 degrees, uniform; 0: no torsion). An assumption, as the paper does not
+    /// say how much its grasps twisted: at 4 degrees the stiffer skins' moments (Daimon's
+    /// and FlexiTac's, about 4 mN m) reach the torsional friction limit of light grasps
+    /// (5.7 mN m at 4 N), so sticking, partial and gross torsional slip all occur. The fixture holds the object's rotation, so the
     /// indentor turns by the twist in each pad's frame and each pad carries its skin's
     /// torsional moment (`sensor_models::shear::skin`), spread over the contact up to what
     /// friction holds (`sensor_models::traction::traction_of`). About the line through the
@@ -158,7 +161,7 @@ impl Default for ProtocolConfig {
             tilt_range: [1f64.to_radians(), 2f64.to_radians()],
             slip_fraction: 0.25,
             slip_excess: [0.05, 0.3],
-            twist_range: 0.0,
+            twist_range: 4f64.to_radians(),
             physics: PhysicsConfig::default(),
         }
     }
