@@ -449,3 +449,52 @@ fn scaling_curves_train_each_point_and_land_in_the_report() {
     let e = err_line(&reproduce(&preset, &tmp.path().join("other")));
     assert!(e.contains("reproduce.scaling"), "{e}");
 }
+
+/// `scripts/keep-results` keeps every finished run, the scaling curves' points (one level
+/// deeper) included, and drops every unfinished one, at either depth.
+#[test]
+fn keep_results_keeps_finished_runs_at_any_depth_and_drops_the_rest() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let runs = [
+        ("runs/seed-1/tactx", true),
+        ("runs/seed-1/recon_only", false),
+        ("runs/seed-1/scaling/steps-100", true),
+        ("runs/seed-1/scaling/steps-300", false),
+    ];
+    for (run, finished) in runs {
+        let dir = out.join(run);
+        std::fs::create_dir_all(dir.join("eval")).unwrap();
+        for f in ["run.json", "metrics.jsonl", "normalization.json"] {
+            std::fs::write(dir.join(f), "{}").unwrap();
+        }
+        std::fs::write(dir.join("model.safetensors"), "weights").unwrap();
+        if finished {
+            std::fs::write(dir.join("eval/evaluation.json"), "{}").unwrap();
+            std::fs::write(dir.join("eval/objects.png"), "png").unwrap();
+        }
+    }
+    std::fs::write(out.join("stages.json"), "{}").unwrap();
+    std::fs::create_dir_all(out.join("dataset")).unwrap();
+    std::fs::write(out.join("dataset/manifest.json"), "{}").unwrap();
+    let kept = tmp.path().join("kept");
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/keep-results");
+    let stdout = ok(&Command::new("bash")
+        .arg(&script)
+        .args([&out, &kept])
+        .output()
+        .unwrap());
+    for (run, finished) in runs {
+        let dir = kept.join(run);
+        assert_eq!(dir.join("run.json").exists(), finished, "{run}");
+        assert_eq!(dir.join("eval/objects.png").exists(), finished, "{run}");
+        assert!(!dir.join("model.safetensors").exists(), "{run}");
+        assert_eq!(
+            stdout.contains(&format!("not kept (not finished): {run}/")),
+            !finished,
+            "{run}: {stdout}"
+        );
+    }
+    assert!(kept.join("stages.json").exists());
+    assert!(!kept.join("dataset").exists());
+}
