@@ -136,12 +136,13 @@ pub struct ProtocolConfig {
     /// (default: 4 degrees, uniform; 0: no torsion). An assumption, as the paper does not
     /// say how much its grasps twisted: at 4 degrees the stiffer skins' moments (Daimon's
     /// and FlexiTac's, about 4 mN m) reach the torsional friction limit of light grasps
-    /// (5.7 mN m at 4 N), so sticking, partial and gross torsional slip all occur. The fixture holds the object's rotation, so the
-    /// indentor turns by the twist in each pad's frame and each pad carries its skin's
-    /// torsional moment (`sensor_models::shear::skin`), spread over the contact up to what
-    /// friction holds (`sensor_models::traction::traction_of`). About the line through the
-    /// two contacts, it adds no shear. rapier's contacts have no spin friction, so the
-    /// moment is the skins', computed outside the solver (docs/grasp.md).
+    /// (5.7 mN m at 4 N), so sticking, partial and gross torsional slip all occur. The
+    /// fixture holds the object's rotation, so the indentor turns by the twist in each pad's
+    /// frame and each pad carries its skin's torsional moment (`sensor_models::shear::skin`),
+    /// spread over the contact up to what friction holds
+    /// (`sensor_models::traction::traction_of`). About the line through the two contacts,
+    /// it adds no shear. rapier's contacts have no spin friction, so the moment is the
+    /// skins', computed outside the solver (docs/grasp.md).
     pub twist_range: f64,
     /// The physics of the scene.
     pub physics: PhysicsConfig,
