@@ -82,6 +82,9 @@ fn bench_generate(c: &mut Criterion) {
         grasping: exp.grasping(),
         dataset: exp.dataset.as_ref().unwrap(),
         preset_text: &text,
+        assets: &tactx::assets::AssetPaths::new(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("assets"),
+        ),
     };
     let out = tempfile::tempdir().unwrap();
     let mut g = c.benchmark_group("generate");

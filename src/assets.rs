@@ -47,3 +47,68 @@ impl AssetPaths {
         self.dir.join("sensors")
     }
 }
+
+impl AssetPaths {
+    /// The SHA-256 (hex) of each file of `files` (paths inside the folder) and of every file
+    /// in the sensor folder when `with_sensors`, keyed by its path relative to the folder:
+    /// the assets' part of a stage's identity ([`dataset::Origin`]).
+    pub fn digests(
+        &self,
+        files: &[PathBuf],
+        with_sensors: bool,
+    ) -> anyhow::Result<std::collections::BTreeMap<String, String>> {
+        use anyhow::Context;
+        let mut all = files.to_vec();
+        if with_sensors {
+            let dir = self.sensors();
+            for e in std::fs::read_dir(&dir)
+                .with_context(|| format!("{}: cannot list", dir.display()))?
+            {
+                let path = e?.path();
+                if path.is_file() {
+                    all.push(path);
+                }
+            }
+        }
+        all.iter()
+            .map(|path| {
+                let bytes = std::fs::read(path)
+                    .with_context(|| format!("{}: cannot read", path.display()))?;
+                let key = path.strip_prefix(&self.dir).unwrap_or(path);
+                let key = key.to_string_lossy().replace('\\', "/");
+                Ok((key, dataset::writer::config_sha256_bytes(&bytes)))
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn digests_follow_the_bytes_of_each_file_and_name_it_inside_the_folder() {
+        let tmp = tempfile::tempdir().unwrap();
+        let paths = AssetPaths::new(tmp.path());
+        std::fs::create_dir(paths.sensors()).unwrap();
+        std::fs::write(paths.indentors(), "a").unwrap();
+        std::fs::write(paths.sensors().join("daimon.toml"), "b").unwrap();
+        let d = paths.digests(&[paths.indentors()], true).unwrap();
+        let keys: Vec<&str> = d.keys().map(String::as_str).collect();
+        assert_eq!(keys, ["indentors.toml", "sensors/daimon.toml"]);
+        // SHA-256 of "a".
+        assert_eq!(
+            d["indentors.toml"],
+            "ca978112ca1bbdcafac231b39a23dc4da786eff8147c4e72b9807785afee48bb"
+        );
+        std::fs::write(paths.sensors().join("daimon.toml"), "c").unwrap();
+        let e = paths.digests(&[paths.indentors()], true).unwrap();
+        assert_eq!(d["indentors.toml"], e["indentors.toml"]);
+        assert_ne!(d["sensors/daimon.toml"], e["sensors/daimon.toml"]);
+        let err = paths.digests(&[paths.gripper()], false).unwrap_err();
+        assert!(
+            format!("{err:#}").contains("franka_hand.urdf: cannot read"),
+            "{err:#}"
+        );
+    }
+}

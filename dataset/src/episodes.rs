@@ -79,9 +79,13 @@ pub struct DemoManifest {
     pub task: String,
     /// Which expert produced them (`expert` or `expert-no-touch`).
     pub policy: String,
-    /// The preset's text.
+    /// The preset's text ([`Origin::preset`](crate::manifest::Origin::preset)).
     pub config: String,
-    /// Its SHA-256 (hex).
+    /// The resolved settings ([`Origin::settings`](crate::manifest::Origin::settings));
+    /// empty in manifests of older builds.
+    #[serde(default)]
+    pub settings: String,
+    /// The identity: SHA-256 (hex) of `settings`; of `config` where `settings` is empty.
     pub config_sha256: String,
     /// Control rate (Hz).
     pub control_hz: f64,
@@ -236,11 +240,14 @@ pub struct DemoWriter {
 impl DemoWriter {
     /// Opens `dir` for the episodes of `header` (its `episodes` are ignored), creating
     /// `dir/episodes/` and removing what interrupted writes left there. A manifest already
-    /// in `dir` must be of the same preset, task and expert; its episodes are kept.
+    /// in `dir` must be of the same identity, task and expert; its episodes are kept.
     pub fn open(dir: &Path, header: DemoManifest) -> Result<Self, DatasetError> {
         let out_err = |what: String| DatasetError::output(dir.to_path_buf(), what);
         let manifest = if dir.join(DEMOS_MANIFEST).exists() {
             let m = DemoManifest::read(dir)?;
+            if m.settings.is_empty() {
+                return Err(out_err(crate::manifest::LEGACY_IDENTITY.into()));
+            }
             if m.config_sha256 != header.config_sha256 || m.task != header.task {
                 return Err(out_err(format!(
                     "holds demonstrations of task {} from another preset (sha256 {}); \

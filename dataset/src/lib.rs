@@ -31,7 +31,7 @@ pub mod writer;
 use std::path::PathBuf;
 
 pub use episodes::{DemoManifest, DemoWriter, Demos, EpisodeData};
-pub use manifest::{Dataset, Manifest, Split, TrajectoryEntry};
+pub use manifest::{Dataset, Manifest, Origin, Split, TrajectoryEntry};
 pub use pairing::{Mounting, PairDataset};
 pub use parts::{PartSpec, merge};
 pub use shard::{Shard, ShardData};

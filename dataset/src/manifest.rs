@@ -13,6 +13,43 @@ use super::shard::Shard;
 /// The format tag written into every manifest.
 pub const FORMAT: &str = "tactx-paired-dataset/1";
 
+/// What a dataset, or a folder of demonstrations, is made from.
+///
+/// `settings` is the identity: everything the stored bytes depend on besides the code,
+/// resolved (every default filled in) and serialized canonically by the stage that writes
+/// (its seed, its sections of the preset, the SHA-256 of each asset file it reads).
+/// `config_sha256` is its SHA-256. So a changed default or an edited sensor file makes
+/// another dataset, and an edited comment in the preset does not. The preset's text is kept
+/// beside it for people. Manifests written before the identity covered the settings have
+/// no `settings`, and their `config_sha256` is the hash of the preset's text alone: they
+/// are read, never appended to ([`LEGACY_IDENTITY`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Origin {
+    /// The preset's text as given, comments included.
+    pub preset: String,
+    /// The resolved settings, canonical JSON (or TOML for recordings).
+    pub settings: String,
+}
+
+impl Origin {
+    /// The origin of a stage whose settings are its preset's text, already resolved (a
+    /// recording's `[record]` section as written back).
+    pub fn resolved(text: String) -> Self {
+        Self {
+            preset: text.clone(),
+            settings: text,
+        }
+    }
+
+    /// The identity: SHA-256 (lower-case hex) of `settings`.
+    pub fn sha256(&self) -> String {
+        crate::writer::config_sha256(&self.settings)
+    }
+}
+
+/// Why a folder written before [`Origin`]'s settings existed is not appended to.
+pub const LEGACY_IDENTITY: &str = "was written by an older build, whose identity covered only the preset's text (not the defaults it left out, nor the asset files); it can be read, not extended: write into another folder";
+
 /// Train or validation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -59,9 +96,13 @@ pub struct TrajectoryEntry {
 pub struct Manifest {
     /// [`FORMAT`].
     pub format: String,
-    /// The experiment preset that produced the dataset, as TOML text.
+    /// The experiment preset that produced the dataset, as TOML text ([`Origin::preset`]).
     pub config: String,
-    /// SHA-256 of `config`.
+    /// The resolved settings ([`Origin::settings`]); empty in manifests of older builds.
+    #[serde(default)]
+    pub settings: String,
+    /// The identity: SHA-256 of `settings` ([`Origin::sha256`]); of `config` in manifests
+    /// without `settings`.
     pub config_sha256: String,
     /// Positions of the eFlesh magnetometers (m), for the load-time rotation.
     pub eflesh_magnetometers: Vec<[f64; 2]>,

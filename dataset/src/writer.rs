@@ -1,7 +1,7 @@
 //! The one writer of the paired-dataset format.
 //!
 //! Both producers, the simulator (`tactx generate`) and the devices (`tactx record`), go
-//! through [`DatasetWriter`]: it names the shards, stamps the preset's hash into each,
+//! through [`DatasetWriter`]: it names the shards, stamps the dataset's identity into each,
 //! draws the episode-level split, fills the manifest's header (format, channel units,
 //! rotation) and writes every file atomically, the manifest last, so a folder with a
 //! manifest holds every shard it lists.
@@ -12,7 +12,7 @@ use sensor_models::seed::splitmix64;
 use sha2::{Digest, Sha256};
 
 use crate::DatasetError;
-use crate::manifest::{FORMAT, Manifest, Split, TrajectoryEntry};
+use crate::manifest::{FORMAT, LEGACY_IDENTITY, Manifest, Origin, Split, TrajectoryEntry};
 use crate::pairing::Mounting;
 use crate::parts::{PartRecord, PartSpec};
 use crate::shard::{Shard, ShardData, write_shard};
@@ -43,9 +43,15 @@ pub fn split_of(seed: u64, id: u64, val_fraction: f64) -> Split {
     }
 }
 
-/// SHA-256 (lower-case hex) of a preset's text: what identifies a dataset's settings.
-pub fn config_sha256(config_text: &str) -> String {
-    format!("{:x}", Sha256::digest(config_text.as_bytes()))
+/// SHA-256 (lower-case hex) of `text`; of a dataset's resolved settings, its identity
+/// ([`Origin::sha256`](crate::manifest::Origin::sha256)).
+pub fn config_sha256(text: &str) -> String {
+    config_sha256_bytes(text.as_bytes())
+}
+
+/// SHA-256 (lower-case hex) of `bytes`.
+pub fn config_sha256_bytes(bytes: &[u8]) -> String {
+    format!("{:x}", Sha256::digest(bytes))
 }
 
 /// The shard file of trajectory `id`, relative to the dataset folder.
@@ -76,22 +82,26 @@ pub struct DatasetWriter {
 }
 
 impl DatasetWriter {
-    /// Opens `dir` for a dataset of the preset `config` (its text; the hash identifies it),
-    /// creating `dir/shards/` and removing what interrupted writes left there. A manifest
-    /// already in `dir` must come from the same preset and magnetometer layout (otherwise
-    /// `other_preset` gives the line that says so); its trajectories are kept. `extra_channels`
-    /// follow [`CHANNELS`] in a new manifest's channel notes.
+    /// Opens `dir` for a dataset of `origin` (its settings' hash identifies it), creating
+    /// `dir/shards/` and removing what interrupted writes left there. A manifest already in
+    /// `dir` must have the same identity and magnetometer layout (otherwise `other_preset`
+    /// gives the line that says so; [`LEGACY_IDENTITY`] for one of an older build); its
+    /// trajectories are kept. `extra_channels` follow [`CHANNELS`] in a new manifest's
+    /// channel notes.
     pub fn open(
         dir: &Path,
-        config: String,
+        origin: Origin,
         eflesh_magnetometers: Vec<[f64; 2]>,
         extra_channels: &[&str],
         other_preset: impl FnOnce(&Manifest) -> String,
     ) -> Result<Self, DatasetError> {
-        let config_sha256 = config_sha256(&config);
+        let config_sha256 = origin.sha256();
         let out_err = |what: String| DatasetError::output(dir.to_path_buf(), what);
         let manifest = if dir.join("manifest.json").exists() {
             let ds = crate::manifest::Dataset::open(dir)?;
+            if ds.manifest.settings.is_empty() {
+                return Err(out_err(LEGACY_IDENTITY.into()));
+            }
             if ds.manifest.config_sha256 != config_sha256 {
                 return Err(out_err(other_preset(&ds.manifest)));
             }
@@ -103,6 +113,9 @@ impl DatasetWriter {
             ds.manifest
         } else if dir.join(crate::parts::PART_FILE).exists() {
             let part = crate::parts::PartRecord::read(dir)?;
+            if part.manifest.settings.is_empty() {
+                return Err(out_err(LEGACY_IDENTITY.into()));
+            }
             if part.manifest.config_sha256 != config_sha256 {
                 return Err(out_err(other_preset(&part.manifest)));
             }
@@ -113,7 +126,8 @@ impl DatasetWriter {
         } else {
             Manifest {
                 format: FORMAT.into(),
-                config,
+                config: origin.preset,
+                settings: origin.settings,
                 config_sha256,
                 eflesh_magnetometers,
                 channels: CHANNELS

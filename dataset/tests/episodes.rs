@@ -10,6 +10,7 @@ fn header(preset: &str) -> DemoManifest {
         task: "insertion".into(),
         policy: "expert".into(),
         config: preset.into(),
+        settings: preset.into(),
         config_sha256: dataset::writer::config_sha256(preset),
         control_hz: 30.0,
         sensors: vec![SensorKind::EFlesh],

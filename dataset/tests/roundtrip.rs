@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use dataset::manifest::{Dataset, Split};
+use dataset::manifest::{Dataset, Origin, Split};
 use dataset::pairing::Mounting;
 use dataset::shard::{Shard, ShardData};
 use dataset::writer::{DatasetWriter, TrajectoryMeta, config_sha256, shard_file, split_of};
@@ -68,9 +68,13 @@ fn meta(id: u64, m: Mounting) -> TrajectoryMeta {
 }
 
 fn writer(dir: &Path, preset: &str) -> Result<DatasetWriter, dataset::DatasetError> {
-    DatasetWriter::open(dir, preset.into(), MAGNETOMETERS.to_vec(), &[], |_| {
-        "holds a dataset of another preset".into()
-    })
+    DatasetWriter::open(
+        dir,
+        Origin::resolved(preset.into()),
+        MAGNETOMETERS.to_vec(),
+        &[],
+        |_| "holds a dataset of another preset".into(),
+    )
 }
 
 #[test]
@@ -161,9 +165,13 @@ fn what_an_interrupted_write_left_is_removed_and_another_preset_is_refused() {
     assert_eq!(w.manifest().trajectories.len(), 1);
     let err = writer(tmp.path(), "b").unwrap_err().to_string();
     assert!(err.contains("another preset"), "{err}");
-    let err = DatasetWriter::open(tmp.path(), "a".into(), vec![[0.0; 2]; 5], &[], |_| {
-        String::new()
-    })
+    let err = DatasetWriter::open(
+        tmp.path(),
+        Origin::resolved("a".into()),
+        vec![[0.0; 2]; 5],
+        &[],
+        |_| String::new(),
+    )
     .unwrap_err()
     .to_string();
     assert!(err.contains("magnetometer layout"), "{err}");
@@ -217,4 +225,26 @@ fn the_split_is_a_fraction_of_the_trajectories_and_fixed_by_seed_and_id() {
     assert!((0..100).all(|id| split_of(3, id, 0.2) == split_of(3, id, 0.2)));
     assert!((0..100).any(|id| split_of(3, id, 0.5) != split_of(4, id, 0.5)));
     assert!((0..100).all(|id| split_of(3, id, 0.0) == Split::Train));
+}
+
+#[test]
+fn a_manifest_of_an_older_build_is_read_but_never_appended_to() {
+    let tmp = tempfile::tempdir().unwrap();
+    let m = Mounting::ALL[0];
+    let w = writer(tmp.path(), "seed = 7\n").unwrap();
+    let e = w.write_shard(&meta(0, m), data(m, 2)).unwrap();
+    w.finish(vec![e]).unwrap();
+    // An older build wrote no `settings`, and hashed the preset's text alone.
+    let path = tmp.path().join("manifest.json");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    assert_eq!(v["settings"], "seed = 7\n");
+    v.as_object_mut().unwrap().remove("settings");
+    std::fs::write(&path, v.to_string()).unwrap();
+    let ds = Dataset::open(tmp.path()).unwrap();
+    assert_eq!(ds.manifest.settings, "");
+    assert_eq!(ds.manifest.trajectories.len(), 1);
+    let err = writer(tmp.path(), "seed = 7\n").unwrap_err().to_string();
+    assert!(err.contains("older build"), "{err}");
+    assert!(err.starts_with(&tmp.path().display().to_string()), "{err}");
 }

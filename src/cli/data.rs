@@ -141,12 +141,14 @@ pub fn generate(args: GenerateArgs) -> Result<()> {
     };
     let text = std::fs::read_to_string(&args.config)
         .with_context(|| format!("{}: cannot read", args.config.display()))?;
+    let assets = args.assets.paths();
     let spec = crate::dataset::generate::Generation {
         grasping: exp.grasping(),
         dataset,
         preset_text: &text,
+        assets: &assets,
     };
-    let (sim, sensors, pool, bar) = workers(&args.assets.paths(), args.threads, "trajectories")?;
+    let (sim, sensors, pool, bar) = workers(&assets, args.threads, "trajectories")?;
     let start = std::time::Instant::now();
     let part = args.shard.unwrap_or(crate::dataset::PartSpec::WHOLE);
     let manifest = pool.install(|| {

@@ -161,8 +161,9 @@ pub fn demos(args: DemosArgs) -> Result<()> {
     };
     let bar = indicatif::ProgressBar::new(episodes);
     let start = std::time::Instant::now();
+    let origin = crate::policy::demos::origin(&h, !args.no_touch, &text, &args.assets.paths())?;
     let m = pool(args.threads)?.install(|| {
-        crate::policy::demos::write_demos(&h, !args.no_touch, episodes, &text, &args.out, &bar)
+        crate::policy::demos::write_demos(&h, !args.no_touch, episodes, origin, &args.out, &bar)
     })?;
     bar.finish_and_clear();
     let secs = start.elapsed().as_secs_f64();

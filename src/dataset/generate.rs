@@ -20,14 +20,16 @@ use super::pairing::{Mounting, contact_gate};
 use super::parts::PartSpec;
 use super::shard::ShardData;
 use super::writer::{DatasetWriter, TrajectoryMeta, split_of};
+use crate::assets::AssetPaths;
 use crate::config::Grasping;
 use crate::sensors::SensorSet;
+use serde::Serialize;
 
 pub use crate::config::dataset::DatasetConfig;
 
 /// What `tactx generate` takes from a preset: the grasping stages' seed and protocol, the
-/// `[dataset]` section, and the preset's text (stored in the manifest; its hash identifies
-/// the dataset).
+/// `[dataset]` section, the preset's text (stored in the manifest) and the assets; their
+/// resolved settings identify the dataset ([`Generation::origin`]).
 #[derive(Debug, Clone, Copy)]
 pub struct Generation<'a> {
     /// Seed and protocol.
@@ -36,6 +38,41 @@ pub struct Generation<'a> {
     pub dataset: &'a DatasetConfig,
     /// The preset's text.
     pub preset_text: &'a str,
+    /// The assets the simulator and sensors were loaded from.
+    pub assets: &'a AssetPaths,
+}
+
+/// What a generated dataset's bytes depend on besides the code: its identity
+/// ([`dataset::Origin`]), serialized in this field order.
+#[derive(Serialize)]
+struct GenerationSettings<'a> {
+    stage: &'static str,
+    format: &'static str,
+    seed: u64,
+    protocol: &'a sim::ProtocolConfig,
+    dataset: &'a DatasetConfig,
+    assets: std::collections::BTreeMap<String, String>,
+}
+
+impl Generation<'_> {
+    /// The dataset's origin: the preset's text, and as its identity the seed, the protocol
+    /// and the `[dataset]` section with every default filled in, and the SHA-256 of the
+    /// gripper, indentor and sensor files.
+    pub fn origin(&self) -> anyhow::Result<crate::dataset::Origin> {
+        let a = self.assets;
+        let settings = GenerationSettings {
+            stage: "generate",
+            format: crate::dataset::manifest::FORMAT,
+            seed: self.grasping.seed,
+            protocol: self.grasping.protocol,
+            dataset: self.dataset,
+            assets: a.digests(&[a.gripper(), a.indentors()], true)?,
+        };
+        Ok(crate::dataset::Origin {
+            preset: self.preset_text.to_string(),
+            settings: serde_json::to_string(&settings)?,
+        })
+    }
 }
 
 /// One planned trajectory.
@@ -152,10 +189,12 @@ fn open_writer(
 ) -> anyhow::Result<DatasetWriter> {
     Ok(DatasetWriter::open(
         out,
-        spec.preset_text.to_string(),
+        spec.origin()?,
         sensors.eflesh.params().magnetometers.clone(),
         &[],
-        |_| "holds a dataset made from another preset; choose another --out or delete it".into(),
+        |_| {
+            "holds a dataset of other settings (preset, defaults or asset files); choose another --out or delete it".into()
+        },
     )?)
 }
 
@@ -307,4 +346,69 @@ pub fn summary(m: &Manifest) -> String {
         total.5 as f64 / 1e9
     ));
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The origin of the ci preset's text `text` (with `twist` as its protocol's twist range)
+    /// and the assets in `assets`.
+    fn origin(text: &str, twist: f64, assets: &AssetPaths) -> crate::dataset::Origin {
+        let exp = crate::config::Experiment::from_text(text, Path::new("ci.toml")).unwrap();
+        let protocol = sim::ProtocolConfig {
+            twist_range: twist,
+            ..exp.protocol.clone()
+        };
+        Generation {
+            grasping: Grasping {
+                seed: exp.seed,
+                protocol: &protocol,
+            },
+            dataset: exp.dataset.as_ref().unwrap(),
+            preset_text: text,
+            assets,
+        }
+        .origin()
+        .unwrap()
+    }
+
+    #[test]
+    fn the_identity_follows_defaults_and_asset_files_not_comments() {
+        let shipped = AssetPaths::new(Path::new(env!("CARGO_MANIFEST_DIR")).join("assets"));
+        let text = std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/ci.toml"),
+        )
+        .unwrap();
+        let twist = sim::ProtocolConfig::default().twist_range;
+        let base = origin(&text, twist, &shipped);
+        assert_eq!(base.preset, text);
+        assert!(
+            base.settings.contains("\"twist_range\""),
+            "{}",
+            base.settings
+        );
+        assert!(base.settings.contains("\"sensors/daimon.toml\""));
+        // A comment is not a setting.
+        let commented = format!("# a note\n{text}");
+        assert_eq!(origin(&commented, twist, &shipped).sha256(), base.sha256());
+        // A default the preset leaves out is.
+        assert_ne!(origin(&text, 0.0, &shipped).sha256(), base.sha256());
+        // So is every sensor file.
+        let tmp = tempfile::tempdir().unwrap();
+        let copy = AssetPaths::new(tmp.path());
+        std::fs::create_dir(copy.sensors()).unwrap();
+        for f in [shipped.gripper(), shipped.indentors()] {
+            std::fs::copy(&f, tmp.path().join(f.file_name().unwrap())).unwrap();
+        }
+        for e in std::fs::read_dir(shipped.sensors()).unwrap() {
+            let f = e.unwrap().path();
+            std::fs::copy(&f, copy.sensors().join(f.file_name().unwrap())).unwrap();
+        }
+        assert_eq!(origin(&text, twist, &copy).sha256(), base.sha256());
+        let eflesh = copy.sensors().join("eflesh.toml");
+        let edited = format!("{}\n# edited\n", std::fs::read_to_string(&eflesh).unwrap());
+        std::fs::write(&eflesh, edited).unwrap();
+        assert_ne!(origin(&text, twist, &copy).sha256(), base.sha256());
+    }
 }

@@ -158,14 +158,6 @@ pub fn run_study(
     for &task in &bases {
         let dir = root.join("demos").join(task.name());
         let t = Instant::now();
-        let sha = dataset::writer::config_sha256(preset_text);
-        if let Ok(m) = dataset::episodes::DemoManifest::read(&dir) {
-            if m.config_sha256 != sha {
-                bail!("{}: demonstrations of another preset", dir.display());
-            }
-            record(format!("demos {task}"), 0.0, true)?;
-            continue;
-        }
         let h = crate::policy::rollout::Harness {
             arm: &arm,
             tasks: &tasks_cfg,
@@ -175,8 +167,21 @@ pub fn run_study(
             observe: &demos_cfg.sensors,
             cameras: Some(&demos_cfg.cameras),
         };
+        let origin = crate::policy::demos::origin(&h, true, preset_text, &opts.assets)?;
+        if let Ok(m) = dataset::episodes::DemoManifest::read(&dir) {
+            if m.settings.is_empty() {
+                bail!("{}: {}", dir.display(), dataset::manifest::LEGACY_IDENTITY);
+            }
+            if m.config_sha256 != origin.sha256() {
+                bail!("{}: demonstrations of other settings", dir.display());
+            }
+            if m.episodes.len() as u64 == demos_cfg.episodes {
+                record(format!("demos {task}"), 0.0, true)?;
+                continue;
+            }
+        }
         let bar = indicatif::ProgressBar::hidden();
-        crate::policy::demos::write_demos(&h, true, demos_cfg.episodes, preset_text, &dir, &bar)?;
+        crate::policy::demos::write_demos(&h, true, demos_cfg.episodes, origin, &dir, &bar)?;
         record(format!("demos {task}"), t.elapsed().as_secs_f64(), false)?;
     }
 

@@ -16,13 +16,59 @@ use super::{ExpertPolicy, Policy};
 /// Every sensor, in the order demonstrations store them.
 pub const SENSORS: [SensorKind; 3] = [SensorKind::Daimon, SensorKind::EFlesh, SensorKind::FlexiTac];
 
-/// Writes episodes `0..episodes` of `h`'s task by the expert (`tactile` or not) into `out`,
-/// in parallel on the current rayon pool; the files are the same whatever the thread count.
+/// What the demonstrations of `h`'s task by the expert (`tactile` or not) depend on besides
+/// the code and the episode count (a folder grows episode by episode), serialized in this
+/// field order: their identity ([`dataset::Origin`]).
+#[derive(serde::Serialize)]
+struct DemoSettings<'a> {
+    stage: &'static str,
+    format: &'static str,
+    task: &'static str,
+    policy: String,
+    seed: u64,
+    control_hz: f64,
+    tasks: &'a sim::task::TasksConfig,
+    observe: &'a [SensorKind],
+    cameras: Option<&'a sim::task::Cameras>,
+    assets: std::collections::BTreeMap<String, String>,
+}
+
+/// The origin of the demonstrations of `h`'s task by the expert (`tactile` or not), from the
+/// preset `preset_text` with the assets `assets`: the seed, the `[tasks]` section, the
+/// observing sensors and the cameras with every default filled in, and the SHA-256 of the
+/// arm, gripper and sensor files.
+pub fn origin(
+    h: &Harness,
+    tactile: bool,
+    preset_text: &str,
+    assets: &crate::assets::AssetPaths,
+) -> Result<dataset::Origin> {
+    let settings = DemoSettings {
+        stage: "demos",
+        format: DEMOS_FORMAT,
+        task: h.task.name(),
+        policy: ExpertPolicy::new(tactile).name(),
+        seed: h.seed,
+        control_hz: sim::arm::CONTROL_HZ,
+        tasks: h.tasks,
+        observe: h.observe,
+        cameras: h.cameras,
+        assets: assets.digests(&[assets.arm(), assets.gripper()], true)?,
+    };
+    Ok(dataset::Origin {
+        preset: preset_text.into(),
+        settings: serde_json::to_string(&settings)?,
+    })
+}
+
+/// Writes episodes `0..episodes` of `h`'s task by the expert (`tactile` or not), of
+/// `origin` ([`origin`]), into `out`, in parallel on the current rayon pool; the files are
+/// the same whatever the thread count.
 pub fn write_demos(
     h: &Harness,
     tactile: bool,
     episodes: u64,
-    preset_text: &str,
+    origin: dataset::Origin,
     out: &Path,
     progress: &indicatif::ProgressBar,
 ) -> Result<DemoManifest> {
@@ -30,8 +76,9 @@ pub fn write_demos(
         format: DEMOS_FORMAT.into(),
         task: h.task.name().into(),
         policy: ExpertPolicy::new(tactile).name(),
-        config: preset_text.into(),
-        config_sha256: dataset::writer::config_sha256(preset_text),
+        config_sha256: origin.sha256(),
+        config: origin.preset,
+        settings: origin.settings,
         control_hz: sim::arm::CONTROL_HZ,
         sensors: h.observe.to_vec(),
         cameras: h

@@ -229,7 +229,7 @@ impl Appender {
     ) -> Result<Self> {
         let writer = DatasetWriter::open(
             dir,
-            cfg.to_toml(),
+            crate::dataset::Origin::resolved(cfg.to_toml()),
             eflesh_magnetometers,
             &[RECORDED],
             |old| {

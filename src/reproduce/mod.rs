@@ -198,11 +198,30 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
         ecfg: &ecfg,
     };
     let t = Instant::now();
+    let text_str = String::from_utf8(text.clone())
+        .with_context(|| format!("{}: not UTF-8", preset.display()))?;
+    let Some(dataset) = exp.dataset.as_ref() else {
+        bail!("{}: section [dataset] is missing", preset.display());
+    };
+    let spec = crate::dataset::generate::Generation {
+        grasping: exp.grasping(),
+        dataset,
+        preset_text: &text_str,
+        assets: &opts.assets,
+    };
     if data_dir.join("manifest.json").exists() {
         let ds = crate::dataset::manifest::Dataset::open(&data_dir)?;
-        if ds.manifest.config_sha256 != sha256_hex(&text) {
+        if ds.manifest.settings.is_empty() {
             bail!(
-                "{}: holds a dataset of another preset than {}; choose another --out",
+                "{}: {}",
+                data_dir.display(),
+                crate::dataset::manifest::LEGACY_IDENTITY
+            );
+        }
+        if ds.manifest.config_sha256 != spec.origin()?.sha256() {
+            bail!(
+                "{}: holds a dataset of other settings than {} (its preset, the defaults or \
+                 the asset files differ); choose another --out",
                 data_dir.display(),
                 preset.display()
             );
@@ -218,16 +237,6 @@ pub fn reproduce(preset: &Path, out: &Path, opts: &ReproduceOptions) -> Result<R
             )?)
         } else {
             indicatif::ProgressBar::hidden()
-        };
-        let text_str = String::from_utf8(text.clone())
-            .with_context(|| format!("{}: not UTF-8", preset.display()))?;
-        let Some(dataset) = exp.dataset.as_ref() else {
-            bail!("{}: section [dataset] is missing", preset.display());
-        };
-        let spec = crate::dataset::generate::Generation {
-            grasping: exp.grasping(),
-            dataset,
-            preset_text: &text_str,
         };
         let m = crate::dataset::generate::generate(&sim, &sensors, &spec, &data_dir, &bar)?;
         bar.finish_and_clear();

@@ -258,9 +258,9 @@ fn a_resumed_run_never_adopts_a_shard_of_another_preset() {
     ));
     let second = std::fs::read(out.join("shards/traj-000000.safetensors")).unwrap();
     assert!(first != second, "the shard of seed 7 was kept for seed 8");
-    // With its manifest in place, a folder of another preset is refused outright.
+    // With its manifest in place, a folder of other settings is refused outright.
     let line = err_line(&generate(tmp.path(), &out, 2));
-    assert!(line.contains("another preset"), "{line}");
+    assert!(line.contains("other settings"), "{line}");
 }
 
 /// A disk that fills mid-write gives one line naming the file and leaves nothing that looks

@@ -323,6 +323,7 @@ fn the_contact_detector_is_fitted_on_training_episodes_only() {
         task: "pick_and_place".into(),
         policy: "expert".into(),
         config: "seed = 1".into(),
+        settings: "seed = 1".into(),
         config_sha256: "0".repeat(64),
         control_hz: 30.0,
         sensors: vec![SensorKind::EFlesh],

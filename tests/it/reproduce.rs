@@ -345,11 +345,11 @@ fn reproduce_writes_a_complete_report_and_resumes() {
     assert_eq!(e["trained"], study["trained"]);
     assert_eq!(e["untrained"], study["untrained"]);
 
-    // Refusals: a study folder of another preset, and a folder that is not a run.
+    // Refusals: a study folder of other settings, and a folder that is not a run.
     let other = tmp.path().join("other.toml");
     std::fs::write(&other, PRESET.replace("seed = 11", "seed = 12")).unwrap();
     let e = err_line(&reproduce(&other, &out));
-    assert!(e.contains("another preset"), "{e}");
+    assert!(e.contains("other settings"), "{e}");
     let e = err_line(
         &Command::new(exe())
             .args(["evaluate", "--run", tmp.path().to_str().unwrap()])

@@ -29,6 +29,7 @@ fn valid_demos() -> &'static (Vec<u8>, [Vec<u8>; 2]) {
             task: "insertion".into(),
             policy: "expert".into(),
             config: "seed = 1\n".into(),
+            settings: "seed = 1\n".into(),
             config_sha256: dataset::writer::config_sha256("seed = 1\n"),
             control_hz: 30.0,
             sensors: vec![SensorKind::EFlesh],

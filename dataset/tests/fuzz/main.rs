@@ -23,7 +23,7 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use dataset::DatasetError;
-use dataset::manifest::{Dataset, FORMAT, Manifest};
+use dataset::manifest::{Dataset, FORMAT, Manifest, Origin};
 use dataset::pairing::Mounting;
 use dataset::shard::{self, Shard, ShardData};
 use dataset::writer::{DatasetWriter, TrajectoryMeta, split_of};
@@ -109,7 +109,7 @@ fn valid_manifest() -> &'static [u8] {
         let tmp = tempfile::tempdir().unwrap();
         let w = DatasetWriter::open(
             tmp.path(),
-            "seed = 7\n".into(),
+            Origin::resolved("seed = 7\n".into()),
             MAGNETOMETERS.to_vec(),
             &[],
             |_| String::new(),

@@ -8,7 +8,7 @@
 
 use std::path::PathBuf;
 
-use dataset::manifest::Dataset;
+use dataset::manifest::{Dataset, Origin};
 use dataset::pairing::Mounting;
 use dataset::parts::{PART_FILE, PartRecord, PartSpec};
 use dataset::writer::{DatasetWriter, TrajectoryMeta, split_of};
@@ -29,7 +29,7 @@ thread_local! {
             let dir = tmp.path().join(format!("p{index}"));
             let w = DatasetWriter::open(
                 &dir,
-                "seed = 7\n".into(),
+                Origin::resolved("seed = 7\n".into()),
                 MAGNETOMETERS.to_vec(),
                 &[],
                 |_| String::new(),

@@ -108,6 +108,7 @@ pub fn write_demos(dir: &Path, with_daimon: bool) -> DemoManifest {
         task: TASK.into(),
         policy: "expert".into(),
         config: "[task]\n".into(),
+        settings: "[task]\n".into(),
         config_sha256: "ab".repeat(32),
         control_hz: 30.0,
         sensors: sensors(with_daimon),
