@@ -345,26 +345,47 @@ impl HalfSpace {
 
     /// Normal displacement (m, into the solid) under the pressure field `p` (Pa).
     pub fn normal_displacement(&self, p: &[f64]) -> Vec<f64> {
-        let all = (0, self.grid.ny);
-        self.combine(&[(0, 1.0, 0)], &[(p, all)])
+        self.combine(&[(0, 1.0, 0)], &[(p, nonzero_rows(p, self.grid.nx))])
     }
 
     /// All three surface displacements under pressure `p` and tangential tractions `qx`, `qy`
     /// (Pa; the traction the indentor applies to the surface).
+    ///
+    /// Each load is transformed once (only its rows with non-zero values), and its spectrum
+    /// serves all three fields.
     pub fn displacement(&self, p: &[f64], qx: &[f64], qy: &[f64]) -> SurfaceDisplacement {
-        let all = (0, self.grid.ny);
-        let f = [(p, all), (qx, all), (qy, all)];
-        // Boussinesq: a normal load pulls the surface toward it, u_x = -(1 - 2 nu) P x /
-        // (4 pi G r^2) (kernel 4). Cerruti: a tangential load along x sinks the surface ahead
-        // of it and lifts it behind, u_z = +(1 - 2 nu) Q x / (4 pi G r^2) (z into the solid;
-        // docs/physics.md, Conventions): by reciprocity K_zx(r) = K_xz(-r), which for this
-        // odd kernel is the same kernel with the opposite sign. The bonded layer's coupling
-        // obeys the same reciprocity.
-        SurfaceDisplacement {
-            uz: self.combine(&[(0, 1.0, 0), (4, -1.0, 1), (5, -1.0, 2)], &f),
-            ux: self.combine(&[(1, 1.0, 1), (3, 1.0, 2), (4, 1.0, 0)], &f),
-            uy: self.combine(&[(2, 1.0, 2), (3, 1.0, 1), (5, 1.0, 0)], &f),
-        }
+        let plan = self.plans.full();
+        let (nx, ny) = (self.grid.nx, self.grid.ny);
+        with_scratch(|s| {
+            let spectra: Vec<_> = [p, qx, qy]
+                .iter()
+                .map(|f| {
+                    plan.forward(f, nx, nonzero_rows(f, nx), s);
+                    s.spec.clone()
+                })
+                .collect();
+            let mut field = |terms: &[(usize, f64, usize)]| {
+                let terms: Vec<_> = terms
+                    .iter()
+                    .map(|&(k, factor, load)| (k, factor, spectra[load].as_slice()))
+                    .collect();
+                plan.multiply(&terms, &mut s.acc);
+                let mut out = vec![0.0; nx * ny];
+                plan.inverse(ny, nx, &mut out, s);
+                out
+            };
+            // Boussinesq: a normal load pulls the surface toward it, u_x = -(1 - 2 nu) P x /
+            // (4 pi G r^2) (kernel 4). Cerruti: a tangential load along x sinks the surface
+            // ahead of it and lifts it behind, u_z = +(1 - 2 nu) Q x / (4 pi G r^2) (z into
+            // the solid; docs/physics.md, Conventions): by reciprocity K_zx(r) = K_xz(-r),
+            // which for this odd kernel is the same kernel with the opposite sign. The bonded
+            // layer's coupling obeys the same reciprocity. Loads: 0 = p, 1 = qx, 2 = qy.
+            SurfaceDisplacement {
+                uz: field(&[(0, 1.0, 0), (4, -1.0, 1), (5, -1.0, 2)]),
+                ux: field(&[(1, 1.0, 1), (3, 1.0, 2), (4, 1.0, 0)]),
+                uy: field(&[(2, 1.0, 2), (3, 1.0, 1), (5, 1.0, 0)]),
+            }
+        })
     }
 
     /// The surface displacements of [`HalfSpace::displacement`] when the tangential traction
