@@ -250,7 +250,7 @@ impl DemoWriter {
             }
             if m.config_sha256 != header.config_sha256 || m.task != header.task {
                 return Err(out_err(format!(
-                    "holds demonstrations of task {} from another preset (sha256 {}); \
+                    "holds demonstrations of task {} of other settings (identity {}); \
                      choose another --out",
                     m.task,
                     crate::parts::short(&m.config_sha256)
@@ -375,7 +375,7 @@ impl Demos {
         }
         let columns = Columns::open(&path, e.bytes)?;
         if columns.config_sha256() != Some(self.manifest.config_sha256.as_str()) {
-            return Err(bad("was written by another preset".into()));
+            return Err(bad("was written with other settings".into()));
         }
         let n = e.steps;
         columns.expect("time", Dtype::F64, &[n])?;

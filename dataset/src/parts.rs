@@ -146,7 +146,7 @@ pub fn merge(out: &Path, parts: &[PathBuf]) -> Result<Manifest, DatasetError> {
         let bad = |what: String| DatasetError::manifest(dir.join(PART_FILE), what);
         if r.manifest.config_sha256 != first.manifest.config_sha256 {
             return Err(bad(format!(
-                "comes from another preset than {} (preset hash {} vs {})",
+                "comes from other settings than {} (identity {} vs {})",
                 first_dir.display(),
                 short(&r.manifest.config_sha256),
                 short(&first.manifest.config_sha256)
@@ -238,7 +238,7 @@ pub fn merge(out: &Path, parts: &[PathBuf]) -> Result<Manifest, DatasetError> {
         let ds = crate::manifest::Dataset::open(out)?;
         if ds.manifest.config_sha256 != first.manifest.config_sha256 {
             return Err(out_err(
-                "holds a dataset of another preset; choose another --out".into(),
+                "holds a dataset of other settings; choose another --out".into(),
             ));
         }
     }

@@ -33,7 +33,7 @@ pub struct ShardData {
     /// Observations of the left and right finger, per frame.
     pub obs: [Vec<Observation>; 2],
     /// SHA-256 of the preset that produced it (stored as the shard's metadata, so a resumed
-    /// run never adopts a shard of another preset).
+    /// run never adopts a shard of other settings).
     pub config_sha256: String,
 }
 

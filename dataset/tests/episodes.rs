@@ -73,7 +73,7 @@ fn episodes_round_trip_resume_and_refuse_damage() {
         .unwrap_err()
         .to_string();
     assert!(
-        err.contains("another preset") && !err.contains('\n'),
+        err.contains("other settings") && !err.contains('\n'),
         "{err}"
     );
 

@@ -73,7 +73,7 @@ fn writer(dir: &Path, preset: &str) -> Result<DatasetWriter, dataset::DatasetErr
         Origin::resolved(preset.into()),
         MAGNETOMETERS.to_vec(),
         &[],
-        |_| "holds a dataset of another preset".into(),
+        |_| "holds a dataset of other settings".into(),
     )
 }
 
@@ -164,7 +164,7 @@ fn what_an_interrupted_write_left_is_removed_and_another_preset_is_refused() {
     assert_eq!(w.next_id(), 1);
     assert_eq!(w.manifest().trajectories.len(), 1);
     let err = writer(tmp.path(), "b").unwrap_err().to_string();
-    assert!(err.contains("another preset"), "{err}");
+    assert!(err.contains("other settings"), "{err}");
     let err = DatasetWriter::open(
         tmp.path(),
         Origin::resolved("a".into()),

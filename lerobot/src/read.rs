@@ -184,7 +184,9 @@ impl Layout {
             .as_ref()
             .and_then(|m| m.get("config_sha256"));
         if sha.map(String::as_str) != Some(config_sha256) {
-            return Err(bad("was written by another preset than demos.json's".into()));
+            return Err(bad(
+                "was written with other settings than demos.json's".into()
+            ));
         }
         let st = SafeTensors::deserialize(&bytes)
             .map_err(|e| bad(format!("not a safetensors file: {e}")))?;

@@ -256,7 +256,7 @@ pub fn evaluate_run(run: &Path, cfg: &EvalConfig, opts: &EvalOptions) -> Result<
     let dataset = &data.dataset;
     if dataset.manifest.config_sha256 != info.dataset_config_sha256 {
         bail!(
-            "{}: was trained on a dataset of another preset than {}",
+            "{}: was trained on a dataset of other settings than {} (another identity)",
             run.display(),
             dataset_dir.display()
         );

@@ -458,7 +458,7 @@ pub fn train(
         }
         if old.dataset_config_sha256 != info.dataset_config_sha256 {
             bail!(
-                "{}: was trained on a dataset of another preset than {}",
+                "{}: was trained on a dataset of other settings than {} (another identity)",
                 out.display(),
                 dataset_dir.display()
             );

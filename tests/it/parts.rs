@@ -149,7 +149,7 @@ fn parts_that_do_not_belong_together_are_refused_and_nothing_is_written() {
     let e = err_line(&merge(&out, &[&p0, &p0]));
     assert!(e.contains("given twice"), "{e}");
     let e = err_line(&merge(&out, &[&p0, &q1]));
-    assert!(e.contains("another preset"), "{e}");
+    assert!(e.contains("other settings"), "{e}");
     let e = err_line(&merge(&out, &[&p0, &t0]));
     assert!(e.contains("part 0/3"), "{e}");
     // A part with a shard gone, and a part whose listing lost a trajectory.

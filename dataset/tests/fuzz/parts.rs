@@ -179,7 +179,7 @@ fn a_part_of_another_preset_with_a_hash_that_is_not_ascii_is_named() {
     );
     let quoted = format!("vs a{})", "é".repeat(11));
     assert!(
-        err.contains("another preset") && err.contains(&quoted),
+        err.contains("other settings") && err.contains(&quoted),
         "{err}"
     );
 }
