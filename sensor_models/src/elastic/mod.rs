@@ -315,56 +315,25 @@ impl HalfSpace {
         &self.grid
     }
 
-    /// Inverse transform of `sum_k kernel_k * factor_k * load_k` on the whole grid, for the
-    /// loads `fields` (each zero outside its `rows`).
-    fn combine(
+    /// For each term list of `fields`, the inverse transform of `sum_k kernel_k * factor_k *
+    /// load_k` on the whole grid (a term is `(kernel, factor, index into loads)`). Each load
+    /// is transformed once, over its rows with non-zero values, and serves every field.
+    fn combine<const F: usize>(
         &self,
-        terms: &[(usize, f64, usize)],
-        fields: &[(&[f64], (usize, usize))],
-    ) -> Vec<f64> {
+        loads: &[&[f64]],
+        fields: [&[(usize, f64, usize)]; F],
+    ) -> [Vec<f64>; F] {
         let plan = self.plans.full();
         let (nx, ny) = (self.grid.nx, self.grid.ny);
         with_scratch(|s| {
-            let spectra: Vec<_> = fields
-                .iter()
-                .map(|(f, rows)| {
-                    plan.forward(f, nx, *rows, s);
-                    s.spec.clone()
-                })
-                .collect();
-            let terms: Vec<_> = terms
-                .iter()
-                .map(|&(k, factor, field)| (k, factor, spectra[field].as_slice()))
-                .collect();
-            plan.multiply(&terms, &mut s.acc);
-            let mut out = vec![0.0; nx * ny];
-            plan.inverse(ny, nx, &mut out, s);
-            out
-        })
-    }
-
-    /// Normal displacement (m, into the solid) under the pressure field `p` (Pa).
-    pub fn normal_displacement(&self, p: &[f64]) -> Vec<f64> {
-        self.combine(&[(0, 1.0, 0)], &[(p, nonzero_rows(p, self.grid.nx))])
-    }
-
-    /// All three surface displacements under pressure `p` and tangential tractions `qx`, `qy`
-    /// (Pa; the traction the indentor applies to the surface).
-    ///
-    /// Each load is transformed once (only its rows with non-zero values), and its spectrum
-    /// serves all three fields.
-    pub fn displacement(&self, p: &[f64], qx: &[f64], qy: &[f64]) -> SurfaceDisplacement {
-        let plan = self.plans.full();
-        let (nx, ny) = (self.grid.nx, self.grid.ny);
-        with_scratch(|s| {
-            let spectra: Vec<_> = [p, qx, qy]
+            let spectra: Vec<_> = loads
                 .iter()
                 .map(|f| {
                     plan.forward(f, nx, nonzero_rows(f, nx), s);
                     s.spec.clone()
                 })
                 .collect();
-            let mut field = |terms: &[(usize, f64, usize)]| {
+            fields.map(|terms| {
                 let terms: Vec<_> = terms
                     .iter()
                     .map(|&(k, factor, load)| (k, factor, spectra[load].as_slice()))
@@ -373,19 +342,34 @@ impl HalfSpace {
                 let mut out = vec![0.0; nx * ny];
                 plan.inverse(ny, nx, &mut out, s);
                 out
-            };
-            // Boussinesq: a normal load pulls the surface toward it, u_x = -(1 - 2 nu) P x /
-            // (4 pi G r^2) (kernel 4). Cerruti: a tangential load along x sinks the surface
-            // ahead of it and lifts it behind, u_z = +(1 - 2 nu) Q x / (4 pi G r^2) (z into
-            // the solid; docs/physics.md, Conventions): by reciprocity K_zx(r) = K_xz(-r),
-            // which for this odd kernel is the same kernel with the opposite sign. The bonded
-            // layer's coupling obeys the same reciprocity. Loads: 0 = p, 1 = qx, 2 = qy.
-            SurfaceDisplacement {
-                uz: field(&[(0, 1.0, 0), (4, -1.0, 1), (5, -1.0, 2)]),
-                ux: field(&[(1, 1.0, 1), (3, 1.0, 2), (4, 1.0, 0)]),
-                uy: field(&[(2, 1.0, 2), (3, 1.0, 1), (5, 1.0, 0)]),
-            }
+            })
         })
+    }
+
+    /// Normal displacement (m, into the solid) under the pressure field `p` (Pa).
+    pub fn normal_displacement(&self, p: &[f64]) -> Vec<f64> {
+        let [uz] = self.combine(&[p], [&[(0, 1.0, 0)]]);
+        uz
+    }
+
+    /// All three surface displacements under pressure `p` and tangential tractions `qx`, `qy`
+    /// (Pa; the traction the indentor applies to the surface).
+    pub fn displacement(&self, p: &[f64], qx: &[f64], qy: &[f64]) -> SurfaceDisplacement {
+        // Boussinesq: a normal load pulls the surface toward it, u_x = -(1 - 2 nu) P x /
+        // (4 pi G r^2) (kernel 4). Cerruti: a tangential load along x sinks the surface ahead
+        // of it and lifts it behind, u_z = +(1 - 2 nu) Q x / (4 pi G r^2) (z into the solid;
+        // docs/physics.md, Conventions): by reciprocity K_zx(r) = K_xz(-r), which for this
+        // odd kernel is the same kernel with the opposite sign. The bonded layer's coupling
+        // obeys the same reciprocity. Loads: 0 = p, 1 = qx, 2 = qy.
+        let [uz, ux, uy] = self.combine(
+            &[p, qx, qy],
+            [
+                &[(0, 1.0, 0), (4, -1.0, 1), (5, -1.0, 2)],
+                &[(1, 1.0, 1), (3, 1.0, 2), (4, 1.0, 0)],
+                &[(2, 1.0, 2), (3, 1.0, 1), (5, 1.0, 0)],
+            ],
+        );
+        SurfaceDisplacement { uz, ux, uy }
     }
 
     /// The surface displacements of [`HalfSpace::displacement`] when the tangential traction
