@@ -451,7 +451,9 @@ fn scaling_curves_train_each_point_and_land_in_the_report() {
 }
 
 /// `scripts/keep-results` keeps every finished run, the scaling curves' points (one level
-/// deeper) included, and drops every unfinished one, at either depth.
+/// deeper) included, and drops every unfinished one, at either depth; of the policy study it
+/// keeps the tables, figures and runs' records, not the demonstrations, weights or
+/// recordings.
 #[test]
 fn keep_results_keeps_finished_runs_at_any_depth_and_drops_the_rest() {
     let tmp = tempfile::tempdir().unwrap();
@@ -477,6 +479,29 @@ fn keep_results_keeps_finished_runs_at_any_depth_and_drops_the_rest() {
     std::fs::write(out.join("stages.json"), "{}").unwrap();
     std::fs::create_dir_all(out.join("dataset")).unwrap();
     std::fs::write(out.join("dataset/manifest.json"), "{}").unwrap();
+    // The policy study: its tables and figures are kept, its demonstrations, policy weights
+    // and recordings are not.
+    let policy = out.join("policy");
+    for d in [
+        "figures",
+        "demos/insertion",
+        "recordings",
+        "runs/insertion/vision/run-0/eval",
+    ] {
+        std::fs::create_dir_all(policy.join(d)).unwrap();
+    }
+    for (f, text) in [
+        ("study.md", "# Policy study"),
+        ("study.json", "{}"),
+        ("figures/transfer-insertion.png", "png"),
+        ("demos/insertion/demos.json", "{}"),
+        ("recordings/insertion.rrd", "rrd"),
+        ("runs/insertion/vision/run-0/run.json", "{}"),
+        ("runs/insertion/vision/run-0/policy.safetensors", "weights"),
+        ("runs/insertion/vision/run-0/eval/eflesh.json", "{}"),
+    ] {
+        std::fs::write(policy.join(f), text).unwrap();
+    }
     let kept = tmp.path().join("kept");
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/keep-results");
     let stdout = ok(&Command::new("bash")
@@ -497,4 +522,21 @@ fn keep_results_keeps_finished_runs_at_any_depth_and_drops_the_rest() {
     }
     assert!(kept.join("stages.json").exists());
     assert!(!kept.join("dataset").exists());
+    let policy = kept.join("policy");
+    for f in [
+        "study.md",
+        "study.json",
+        "figures/transfer-insertion.png",
+        "runs/insertion/vision/run-0/run.json",
+        "runs/insertion/vision/run-0/eval/eflesh.json",
+    ] {
+        assert!(policy.join(f).exists(), "{f} not kept");
+    }
+    for f in [
+        "demos",
+        "recordings",
+        "runs/insertion/vision/run-0/policy.safetensors",
+    ] {
+        assert!(!policy.join(f).exists(), "{f} kept");
+    }
 }
