@@ -203,6 +203,10 @@ pub fn markdown(r: &PolicyStudyReport) -> String {
     let (vo, to) = (headline(r, Variant::Vision), headline(r, Variant::Tactx));
     let verdict = match (vo, to) {
         (Some(v), Some(t)) if t > v => "holds at this scale: TactX transfer beats vision-only",
+        // No policy of either kind succeeded anywhere: the comparison says nothing yet.
+        (Some(_), Some(_)) if r.scores.iter().all(|s| s.successes == 0) => {
+            "cannot be judged at this scale: no policy succeeded, in-domain or across sensors"
+        }
         (Some(_), Some(_)) => {
             "does not hold at this scale: TactX transfer does not beat vision-only"
         }
@@ -282,4 +286,60 @@ pub fn figures(r: &PolicyStudyReport, dir: &Path) -> Result<()> {
         )?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::policy::PolicyStudy;
+    use crate::imitation::study::Score;
+
+    /// A study of pick-and-place between eFlesh and FlexiTac where vision-only and TactX
+    /// succeed `vision` and `tactx` times in each of their deployments.
+    fn report(vision: usize, tactx: usize) -> PolicyStudyReport {
+        use SensorKind::{EFlesh, FlexiTac};
+        let mut scores = Vec::new();
+        for (variant, successes) in [(Variant::Vision, vision), (Variant::Tactx, tactx)] {
+            for (source, deploy) in [(EFlesh, FlexiTac), (FlexiTac, EFlesh), (EFlesh, EFlesh)] {
+                scores.push(Score {
+                    setting: "pick_and_place".into(),
+                    variant,
+                    source,
+                    deploy,
+                    run: 0,
+                    successes,
+                    rollouts: 5,
+                });
+            }
+        }
+        PolicyStudyReport {
+            study: PolicyStudy {
+                tasks: vec!["pick_and_place".into()],
+                sensors: vec![EFlesh, FlexiTac],
+                variants: vec!["vision".into(), "tactx".into()],
+                runs: 1,
+                rollouts: 5,
+            },
+            steps: 10,
+            scores,
+            recordings: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn the_verdict_says_when_no_policy_succeeded_at_all() {
+        let verdict = |r: &PolicyStudyReport| {
+            let md = markdown(r);
+            md.lines()
+                .find(|l| l.starts_with("The paper's claim"))
+                .unwrap()
+                .to_string()
+        };
+        assert!(
+            verdict(&report(0, 0)).contains("cannot be judged at this scale: no policy succeeded")
+        );
+        assert!(verdict(&report(1, 3)).contains("holds at this scale"));
+        assert!(verdict(&report(3, 1)).contains("does not hold at this scale"));
+        assert!(verdict(&report(2, 2)).contains("does not hold at this scale"));
+    }
 }
