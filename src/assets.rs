@@ -46,9 +46,7 @@ impl AssetPaths {
     pub fn sensors(&self) -> PathBuf {
         self.dir.join("sensors")
     }
-}
 
-impl AssetPaths {
     /// The SHA-256 (hex) of each file of `files` (paths inside the folder) and of every file
     /// in the sensor folder when `with_sensors`, keyed by its path relative to the folder:
     /// the assets' part of a stage's identity ([`dataset::Origin`]).
@@ -76,7 +74,7 @@ impl AssetPaths {
                     .with_context(|| format!("{}: cannot read", path.display()))?;
                 let key = path.strip_prefix(&self.dir).unwrap_or(path);
                 let key = key.to_string_lossy().replace('\\', "/");
-                Ok((key, dataset::writer::config_sha256_bytes(&bytes)))
+                Ok((key, dataset::writer::sha256_hex(&bytes)))
             })
             .collect()
     }

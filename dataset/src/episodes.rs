@@ -1,5 +1,5 @@
 //! Task demonstrations on disk: one safetensors file per episode and a `demos.json` manifest,
-//! written like the paired dataset (atomic files, the preset's hash in every file, the
+//! written like the paired dataset (atomic files, the identity's hash in every file, the
 //! manifest last, an interrupted run resumed).
 //!
 //! Folder: `demos.json` and `episodes/ep-NNNNNN.safetensors`. Tensors of an episode of `T`
@@ -138,7 +138,7 @@ fn f64_bytes<'a>(v: impl IntoIterator<Item = &'a f64>) -> Vec<u8> {
     v.into_iter().flat_map(|x| x.to_le_bytes()).collect()
 }
 
-/// Serializes an episode with its outcome, and the preset hash `config_sha256` as its
+/// Serializes an episode with its outcome, and the identity `config_sha256` as its
 /// metadata.
 pub fn serialize_episode(
     d: &EpisodeData,

@@ -32,8 +32,8 @@ pub struct ShardData {
     pub contact: Vec<bool>,
     /// Observations of the left and right finger, per frame.
     pub obs: [Vec<Observation>; 2],
-    /// SHA-256 of the preset that produced it (stored as the shard's metadata, so a resumed
-    /// run never adopts a shard of other settings).
+    /// The dataset's identity ([`Origin::sha256`](crate::manifest::Origin::sha256), stored
+    /// as the shard's metadata, so a resumed run never adopts a shard of other settings).
     pub config_sha256: String,
 }
 

@@ -46,11 +46,12 @@ pub fn split_of(seed: u64, id: u64, val_fraction: f64) -> Split {
 /// SHA-256 (lower-case hex) of `text`; of a dataset's resolved settings, its identity
 /// ([`Origin::sha256`](crate::manifest::Origin::sha256)).
 pub fn config_sha256(text: &str) -> String {
-    config_sha256_bytes(text.as_bytes())
+    sha256_hex(text.as_bytes())
 }
 
-/// SHA-256 (lower-case hex) of `bytes`.
-pub fn config_sha256_bytes(bytes: &[u8]) -> String {
+/// SHA-256 (lower-case hex) of `bytes`: the one digest every file and identity hash of the
+/// project is written with.
+pub fn sha256_hex(bytes: &[u8]) -> String {
     format!("{:x}", Sha256::digest(bytes))
 }
 

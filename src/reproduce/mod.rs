@@ -33,8 +33,8 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
+use dataset::writer::sha256_hex;
 use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
 
 use crate::assets::AssetPaths;
 use crate::dataset::pairing::PairDataset;
@@ -128,13 +128,6 @@ impl Stages {
             .expect("no stage recording panicked")
             .list
     }
-}
-
-fn sha256_hex(bytes: &[u8]) -> String {
-    Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
 }
 
 fn run_dir(out: &Path, seed: u64, o: Objective, transitive: bool) -> PathBuf {

@@ -15,11 +15,11 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use burn::nn::BatchNormConfig;
 use burn::store::{BurnToPyTorchAdapter, ModuleSnapshot, SafetensorsStore};
+use dataset::writer::sha256_hex;
 use safetensors::tensor::Dtype;
 use sensor_models::SensorKind;
 use sensor_models::observation::{DAIMON_SIZE, EFLESH_CHANNELS, FLEXITAC_COLS, FLEXITAC_ROWS};
 use serde_json::{Value, json};
-use sha2::{Digest, Sha256};
 
 use super::checkpoint::DeployedEncoder;
 use super::data::{Normalization, sensor_index};
@@ -222,13 +222,6 @@ pub fn input_spec(kind: SensorKind, c: &ModelConfig, n: &Normalization) -> Value
         "statistics_frames": n.frames[sensor_index(kind)],
         "rule": "x = channels_first(area_average(raw)); x[c] = (x[c] - mean[c]) / std[c]",
     })
-}
-
-fn sha256_hex(bytes: &[u8]) -> String {
-    Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
 }
 
 /// What [`export_run`] wrote for one sensor.
