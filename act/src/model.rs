@@ -169,6 +169,10 @@ impl ActConfig {
 /// Gives every parameter an identity derived from its module path (FNV-1a of the dotted path)
 /// instead of burn's random one, so optimizer state saved by one process applies to a model
 /// built by another.
+///
+/// It leaves burn's lazy initialization alone: a parameter not drawn yet is not drawn here, so
+/// a model built only to load a file into never touches the device's random generator (where
+/// it would shift the draws of a seeded initialization running on another thread).
 pub fn stable_ids<M: Module>(module: M) -> M {
     struct Ids(Vec<String>);
     impl ModuleMapper for Ids {
@@ -184,8 +188,9 @@ pub fn stable_ids<M: Module>(module: M) -> M {
                 h ^= b as u64;
                 h = h.wrapping_mul(0x0000_0100_0000_01b3);
             }
-            let (_, value, mapper) = param.consume();
-            Param::from_mapped_value(ParamId::from(h), value, mapper)
+            let mut param = param;
+            param.id = ParamId::from(h);
+            param
         }
     }
     module.map(&mut Ids(Vec::new()))

@@ -345,7 +345,7 @@ pub fn train_policy(
         steps,
     };
 
-    let mut model = crate::train::seeded(&ad, seed, || acfg.init(&ad));
+    let mut model = crate::train::seeded_init(&ad, seed, || acfg.init(&ad));
     if let Some(p) = &cfg.camera_backbone_init {
         model
             .camera_backbone

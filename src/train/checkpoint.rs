@@ -450,4 +450,41 @@ pub(crate) mod tests {
         let e = load_model(&path, None, &device).unwrap_err().to_string();
         assert!(e.contains("whole model"), "{e}");
     }
+
+    #[test]
+    fn a_seeded_model_is_drawn_whole_and_saving_or_loading_draws_nothing() {
+        use burn::tensor::Distribution;
+        let dir = tempfile::tempdir().unwrap();
+        let device = Device::flex();
+        let cfg = tiny();
+        let (a, b) = (
+            dir.path().join("a.safetensors"),
+            dir.path().join("b.safetensors"),
+        );
+        let model = crate::train::seeded_init(&device, 5, || cfg.init(&device));
+        let draw = || {
+            Tensor::<1>::random([16], Distribution::Normal(0.0, 1.0), &device)
+                .into_data()
+                .to_vec::<f32>()
+                .unwrap()
+        };
+        let plain = crate::train::seeded(&device, 9, draw);
+        // Another thread reseeding and drawing between these steps would shift nothing: the
+        // model's parameters were drawn under the lock, and a model built to load a file into
+        // is never drawn (burn's lazy parameters, `stable_ids` keeping them lazy).
+        let around = crate::train::seeded(&device, 9, || {
+            save_model(&model, &cfg, &a).unwrap();
+            save_encoder(&model, SensorKind::EFlesh, &cfg, &norm(), "0123", &b).unwrap();
+            load_model(&a, Some(&cfg), &device).unwrap();
+            DeployedEncoder::load(&b, SensorKind::EFlesh, &device).unwrap();
+            draw()
+        });
+        assert_eq!(
+            plain, around,
+            "a save or a load drew from the device's generator"
+        );
+        let again = crate::train::seeded_init(&device, 5, || cfg.init(&device));
+        save_model(&again, &cfg, &b).unwrap();
+        assert!(std::fs::read(&a).unwrap() == std::fs::read(&b).unwrap());
+    }
 }

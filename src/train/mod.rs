@@ -42,6 +42,38 @@ pub fn seeded<T>(device: &burn::tensor::Device, seed: u64, f: impl FnOnce() -> T
     f()
 }
 
+/// Builds a module with `init` and draws every parameter under [`seeded`]'s lock.
+///
+/// burn initializes a parameter lazily, on its first use, so a module built inside
+/// [`seeded`] alone would draw later, from whatever state the generator is in then (another
+/// thread may have reseeded it). Each parameter is drawn here, in module order, before the
+/// lock is released. Modules built only to load a file into stay lazy and draw nothing.
+pub fn seeded_init<M: burn::module::Module>(
+    device: &burn::tensor::Device,
+    seed: u64,
+    init: impl FnOnce() -> M,
+) -> M {
+    use burn::module::{ModuleVisitor, Param};
+    use burn::tensor::{Bool, Int, Tensor};
+    struct Draw;
+    impl ModuleVisitor for Draw {
+        fn visit_float<const D: usize>(&mut self, p: &Param<Tensor<D>>) {
+            let _ = p.val();
+        }
+        fn visit_int<const D: usize>(&mut self, p: &Param<Tensor<D, Int>>) {
+            let _ = p.val();
+        }
+        fn visit_bool<const D: usize>(&mut self, p: &Param<Tensor<D, Bool>>) {
+            let _ = p.val();
+        }
+    }
+    seeded(device, seed, || {
+        let module = init();
+        module.visit(&mut Draw);
+        module
+    })
+}
+
 /// The burn backend that runs the model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]

@@ -6,7 +6,7 @@
 //! the d = 16 latent back to its native signal. Inputs and reconstructions live in the
 //! normalized space of [`super::data::Normalization`].
 
-use burn::module::{Module, ModuleMapper, Param, ParamId};
+use burn::module::Module;
 use burn::nn::conv::{Conv2d, Conv2dConfig, ConvTranspose2d, ConvTranspose2dConfig};
 use burn::nn::pool::{AdaptiveAvgPool2d, AdaptiveAvgPool2dConfig, MaxPool2d, MaxPool2dConfig};
 use burn::nn::{BatchNorm, BatchNormConfig, Linear, LinearConfig, PaddingConfig2d};
@@ -79,36 +79,10 @@ impl ModelConfig {
     }
 }
 
-/// Gives every parameter an identity derived from its module path instead of burn's random
-/// one. The optimizer state is keyed by parameter identity, so this is what lets an Adam
-/// state saved by one process be applied to a model built by another (`tactx train --resume`).
-pub fn stable_ids<M: Module>(module: M) -> M {
-    struct Ids(Vec<String>);
-    impl Ids {
-        fn id(&self) -> ParamId {
-            // FNV-1a over the dotted path.
-            let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-            for b in self.0.join(".").bytes() {
-                h ^= b as u64;
-                h = h.wrapping_mul(0x0000_0100_0000_01b3);
-            }
-            ParamId::from(h)
-        }
-    }
-    impl ModuleMapper for Ids {
-        fn enter_module(&mut self, name: &str, _: &str) {
-            self.0.push(name.to_string());
-        }
-        fn exit_module(&mut self, _: &str, _: &str) {
-            self.0.pop();
-        }
-        fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
-            let (_, value, mapper) = param.consume();
-            Param::from_mapped_value(self.id(), value, mapper)
-        }
-    }
-    module.map(&mut Ids(Vec::new()))
-}
+/// Parameter identities from module paths, shared with the policy model: the optimizer state
+/// is keyed by parameter identity, so this is what lets an Adam state saved by one process be
+/// applied to a model built by another (`tactx train --resume`).
+pub use act::stable_ids;
 
 /// The three sensors' encoders and decoders.
 #[derive(Module, Debug)]

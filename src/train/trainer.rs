@@ -415,7 +415,7 @@ pub struct TrainSummary {
 /// An untrained model of the config's architecture and seed, its parameters initialized
 /// from the seed.
 pub fn initial_model(cfg: &TrainConfig, seed: u64, device: &Device) -> TactxModel {
-    super::seeded(device, seed, || cfg.model.init(device))
+    super::seeded_init(device, seed, || cfg.model.init(device))
 }
 
 /// Trains on the dataset in `dataset_dir` into `out` (see [`RunDir`]).

@@ -233,7 +233,11 @@ fn tactx_run(dir: &Path, space: &str) -> PathBuf {
     let exp = Experiment::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/ci.toml"))
         .unwrap();
     let cfg = exp.train.unwrap().model;
-    let model = cfg.init(&device);
+    let model = tactx::train::seeded_init(
+        &device,
+        space.bytes().fold(11, |h, b| h * 31 + b as u64),
+        || cfg.init(&device),
+    );
     let norm = tactx::train::data::Normalization {
         daimon_mean: [0.0; 3],
         daimon_std: [1.0; 3],
