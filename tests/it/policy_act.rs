@@ -235,7 +235,9 @@ fn tactx_run(dir: &Path, space: &str) -> PathBuf {
     let cfg = exp.train.unwrap().model;
     let model = tactx::train::seeded_init(
         &device,
-        space.bytes().fold(11, |h, b| h * 31 + b as u64),
+        space
+            .bytes()
+            .fold(11u64, |h, b| h.wrapping_mul(31) ^ b as u64),
         || cfg.init(&device),
     );
     let norm = tactx::train::data::Normalization {

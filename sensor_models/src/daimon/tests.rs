@@ -524,6 +524,45 @@ fn the_fast_frame_agrees_with_the_unoptimized_one_within_the_quantization_step()
 }
 
 #[test]
+fn the_shipped_solver_tolerance_leaves_the_depth_within_a_tenth_of_its_step() {
+    // The solve stops at a relative complementarity error (`solver_tolerance`); what that
+    // leaves in the output, against a solve run to 1e-9, must stay well inside the output's
+    // resolution: the depth within a tenth of the quantization step, the shear within a
+    // twentieth of its noise (at 1e-4: 0.065 um and 0.033 um at most; looser tolerances,
+    // measured in docs/speed.md, reach half a step).
+    let m = Daimon::new(DaimonParams::builtin());
+    let mut tight = DaimonParams::builtin();
+    tight.solver_tolerance = 1e-9;
+    tight.solver_max_iterations = 5000;
+    let tight = Daimon::new(tight);
+    let p = m.params();
+    let max_um = |x: &[f64], y: &[f64]| {
+        x.iter()
+            .zip(y)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max)
+            * 1e6
+    };
+    for (name, c) in agreement_contacts() {
+        let (a, b) = (m.field(&c), tight.field(&c));
+        let depth = max_um(&a.depth, &b.depth);
+        let shear = max_um(&a.shear_x, &b.shear_x).max(max_um(&a.shear_y, &b.shear_y));
+        println!(
+            "{name}: {} iterations (to 1e-9: {}); depth within {depth:.4} um, shear {shear:.4} um",
+            a.solution.iterations, b.solution.iterations
+        );
+        assert!(
+            depth <= 0.1 * p.depth_step_mm * 1e3,
+            "{name}: depth {depth} um"
+        );
+        assert!(
+            shear <= 0.05 * p.shear_noise_mm * 1e3,
+            "{name}: shear {shear} um"
+        );
+    }
+}
+
+#[test]
 fn observe_is_image_of_field() {
     // The thread-buffer path of `observe` and the public `image(field(..))` are one frame.
     let m = Daimon::new(DaimonParams::builtin());
