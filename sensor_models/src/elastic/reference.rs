@@ -9,7 +9,8 @@ use rustfft::num_complex::Complex64;
 use rustfft::{Fft, FftPlanner};
 use std::sync::Arc;
 
-use super::{ContactSolution, HalfSpace, HalfSpaceSolution, SurfaceDisplacement, WinklerLayer};
+use super::solve::winkler_start;
+use super::{ContactSolution, HalfSpace, HalfSpaceSolution, SurfaceDisplacement};
 use crate::contact::Grid;
 
 /// A 2-D FFT over a `(2 ny) x (2 nx)` zero-padded buffer, for linear convolution on an
@@ -79,6 +80,8 @@ pub(crate) struct Reference {
     grid: Grid,
     fft: Fft2,
     spectra: Vec<Vec<Complex64>>,
+    /// The normal kernel at offset zero (m/Pa).
+    self_compliance: f64,
 }
 
 impl Reference {
@@ -93,7 +96,13 @@ impl Reference {
             .iter()
             .map(|s| fft.forward(s.iter().map(|&v| Complex64::new(v, 0.0)).collect(), h))
             .collect();
-        Self { grid, fft, spectra }
+        let self_compliance = model.plans.spatial()[0][0];
+        Self {
+            grid,
+            fft,
+            spectra,
+            self_compliance,
+        }
     }
 
     fn spectrum_of(&self, field: &[f64]) -> Vec<Complex64> {
@@ -160,14 +169,12 @@ impl Reference {
                 iterations: 0,
             };
         }
-        // Start from the Winkler solution: already the right shape of contact region.
+        // The fast path's start (a Winkler bed as stiff as one cell of the solid).
         let h_fin: Vec<f64> = relief
             .iter()
             .map(|&h| if h.is_finite() { h } else { 1.0 })
             .collect();
-        let mut p = WinklerLayer { modulus: 1.0 }
-            .solve(relief, area, force)
-            .pressure;
+        let mut p = winkler_start(self.self_compliance, relief, area, force);
         let mut t = vec![0.0; n];
         let mut g = vec![0.0; n];
         let mut g_old_norm = 1.0;

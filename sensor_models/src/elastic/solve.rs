@@ -93,7 +93,16 @@ impl HalfSpace {
                 sparse,
                 budget,
             };
-            polonsky_keer(&window, area, force, tol, max_iter, &mut ops)
+            let self_compliance = kernel[(by - 1) * (2 * bx - 1) + bx - 1];
+            polonsky_keer(
+                self_compliance,
+                &window,
+                area,
+                force,
+                tol,
+                max_iter,
+                &mut ops,
+            )
         });
         for (j, row) in p.chunks(bx).enumerate() {
             pressure[(j0 + j) * nx + i0..(j0 + j) * nx + i1].copy_from_slice(row);
@@ -130,6 +139,7 @@ struct WindowOps<C, S> {
 /// forty random ones, the same iterations, fields within 2e-18 m of transforming every time
 /// and the same observations to the bit.
 fn polonsky_keer(
+    self_compliance: f64,
     relief: &[f64],
     area: f64,
     force: f64,
@@ -139,14 +149,11 @@ fn polonsky_keer(
 ) -> (f64, Vec<f64>, usize) {
     let n = relief.len();
     let covered: Vec<bool> = relief.iter().map(|h| h.is_finite()).collect();
-    // Start from the Winkler solution: already the right shape of contact region.
     let h_fin: Vec<f64> = relief
         .iter()
         .map(|&h| if h.is_finite() { h } else { 1.0 })
         .collect();
-    let mut p = WinklerLayer { modulus: 1.0 }
-        .solve(relief, area, force)
-        .pressure;
+    let mut p = winkler_start(self_compliance, relief, area, force);
     let mut t = vec![0.0; n];
     let mut g = vec![0.0; n];
     let mut uz = vec![0.0; n];
@@ -258,6 +265,27 @@ fn polonsky_keer(
         }
     }
     (approach, p, iterations)
+}
+
+/// The iteration's starting pressure: the contact of a Winkler bed whose springs are as stiff
+/// as a cell of the solid is on its own (pressure over the normal displacement it causes at
+/// its own centre, `1 / self_compliance`, the kernel at offset zero, m/Pa).
+///
+/// A bed of that stiffness sinks about as far as the solid under the same load, so its
+/// contact is close to the solid's: on the speed benchmark's ball and cylinder the solve then
+/// takes 9 iterations instead of 11 and 12 from a bed of unit stiffness, whose contact covers
+/// every cell the indentor covers. The solution is the same problem's, to the same tolerance.
+pub(super) fn winkler_start(
+    self_compliance: f64,
+    relief: &[f64],
+    area: f64,
+    force: f64,
+) -> Vec<f64> {
+    WinklerLayer {
+        modulus: 1.0 / self_compliance,
+    }
+    .solve(relief, area, force)
+    .pressure
 }
 
 /// `out += sum_j d_j K(. - j)` on a `bx x by` window for the cells and values `(j, d_j)` of
