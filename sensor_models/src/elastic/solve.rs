@@ -126,9 +126,9 @@ struct WindowOps<C, S> {
 /// field on the window. Returns the approach, the pressure and the iterations used.
 ///
 /// The sums over the contact (the cells of positive pressure) run over the list of its
-/// cells, in the order of the cells, and the sums over the whole window skip the cells of
-/// zero pressure, which add nothing: the same sums, term for term, as looping over every
-/// cell and testing each, without the serial chain over the cells outside the contact.
+/// cells, and the sums over the whole window skip the cells of zero pressure, which add
+/// nothing: the same terms as looping over every cell and testing each, summed four at a
+/// time ([`sum_over`]), so they differ from the serial sums of the reference by rounding.
 ///
 /// Each iteration transforms the conjugate direction `t` (`r = K * t`); the displacement of
 /// the next pressure is transformed only when the step changed many cells: the new pressure
@@ -137,7 +137,8 @@ struct WindowOps<C, S> {
 /// its displacement is `scale (uz - tau r + K * delta)`, the last term summed directly over
 /// those few cells. The same iterates up to rounding: on the speed benchmark's contacts and
 /// forty random ones, the same iterations, fields within 2e-18 m of transforming every time
-/// and the same observations to the bit.
+/// and the same observations to the bit (measured when it was introduced). Once the contact
+/// has settled (`delta` empty) the update is `scale (uz - tau r)` alone.
 fn polonsky_keer(
     self_compliance: f64,
     relief: &[f64],
@@ -176,18 +177,12 @@ fn polonsky_keer(
             (ops.conv)(&p, &mut uz);
         }
         // Gap without the approach; its mean over the contact is the approach itself.
-        let mut sum = 0.0;
-        for &i in &active {
-            sum += uz[i] + h_fin[i];
-        }
+        let sum = sum_over(&active, |i| uz[i] + h_fin[i]);
         approach = sum / active.len().max(1) as f64;
         for ((g, &u), &h) in g.iter_mut().zip(&uz).zip(&h_fin) {
             *g = (u + h) - approach;
         }
-        let mut g_norm = 0.0;
-        for &i in &active {
-            g_norm += g[i] * g[i];
-        }
+        let g_norm = sum_over(&active, |i| g[i] * g[i]);
         // The conjugate direction: on the contact, zero elsewhere.
         let beta = if conj { g_norm / g_old_norm } else { 0.0 };
         for ((t, &g), &p) in t.iter_mut().zip(&g).zip(&p) {
@@ -195,16 +190,9 @@ fn polonsky_keer(
         }
         g_old_norm = g_norm.max(1e-300);
         (ops.conv)(&t, &mut r);
-        let mut rs = 0.0;
-        for &i in &active {
-            rs += r[i];
-        }
-        let rmean = rs / active.len().max(1) as f64;
-        let (mut num, mut den) = (0.0, 0.0);
-        for &i in &active {
-            num += g[i] * t[i];
-            den += (r[i] - rmean) * t[i];
-        }
+        let rmean = sum_over(&active, |i| r[i]) / active.len().max(1) as f64;
+        let num = sum_over(&active, |i| g[i] * t[i]);
+        let den = sum_over(&active, |i| (r[i] - rmean) * t[i]);
         let tau = if den.abs() > 0.0 { num / den } else { 0.0 };
         let mut overlap = false;
         delta.clear();
@@ -230,11 +218,7 @@ fn polonsky_keer(
         conj = !overlap;
         // The total load: the sum over the cells of non-zero pressure (a cell brought in with
         // a negative step would be negative).
-        let mut total = 0.0;
-        for &i in nonzero {
-            total += p[i];
-        }
-        let total = total * area;
+        let total = sum_over(nonzero, |i| p[i]) * area;
         if total <= 0.0 {
             break;
         }
@@ -245,10 +229,7 @@ fn polonsky_keer(
         active.clear();
         active.extend(nonzero.iter().copied().filter(|&i| p[i] > 0.0));
         // Complementarity error: pressure times gap, relative to the load times approach.
-        let mut err = 0.0;
-        for &i in &active {
-            err += p[i] * g[i].abs();
-        }
+        let err = sum_over(&active, |i| p[i] * g[i].abs());
         if err * area <= tol * force * approach.abs().max(1e-9) && it > 0 {
             break;
         }
@@ -256,7 +237,11 @@ fn polonsky_keer(
         // cells off the linear step are few enough for the sum over them to cost less than
         // a transform.
         uz_known = delta.len() <= ops.budget;
-        if uz_known {
+        if uz_known && delta.is_empty() {
+            for (u, &r) in uz.iter_mut().zip(&r) {
+                *u = scale * (*u - tau * r);
+            }
+        } else if uz_known {
             corr.fill(0.0);
             (ops.sparse)(&delta, &mut corr);
             for ((u, &r), &c) in uz.iter_mut().zip(&r).zip(&corr) {
@@ -265,6 +250,25 @@ fn polonsky_keer(
         }
     }
     (approach, p, iterations)
+}
+
+/// `sum of f(i)` over `cells`, in four interleaved partial sums (cells `4k`, `4k + 1`, ...
+/// of the list) added at the end: the reductions of the iteration are chains of dependent
+/// additions otherwise, one addition's latency per cell. The same terms, summed in another
+/// order, so the result differs from the serial sum by rounding alone.
+#[inline(always)]
+fn sum_over(cells: &[usize], f: impl Fn(usize) -> f64) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let mut blocks = cells.chunks_exact(4);
+    for b in &mut blocks {
+        for (a, &i) in acc.iter_mut().zip(b) {
+            *a += f(i);
+        }
+    }
+    for (a, &i) in acc.iter_mut().zip(blocks.remainder()) {
+        *a += f(i);
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3])
 }
 
 /// The iteration's starting pressure: the contact of a Winkler bed whose springs are as stiff
