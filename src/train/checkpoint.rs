@@ -465,7 +465,7 @@ pub(crate) mod tests {
         let draw = || {
             Tensor::<1>::random([16], Distribution::Normal(0.0, 1.0), &device)
                 .into_data()
-                .to_vec::<f32>()
+                .try_to_vec::<f32>()
                 .unwrap()
         };
         let plain = crate::train::seeded(&device, 9, draw);
