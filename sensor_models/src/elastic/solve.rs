@@ -285,11 +285,14 @@ pub(super) fn winkler_start(
     area: f64,
     force: f64,
 ) -> Vec<f64> {
-    WinklerLayer {
-        modulus: 1.0 / self_compliance,
-    }
-    .solve(relief, area, force)
-    .pressure
+    // A solid's own cell always gives way under its own load; a bed of unit stiffness (every
+    // covered cell touching) is the start should a kernel ever say otherwise.
+    let modulus = if self_compliance > 0.0 && self_compliance.is_finite() {
+        1.0 / self_compliance
+    } else {
+        1.0
+    };
+    WinklerLayer { modulus }.solve(relief, area, force).pressure
 }
 
 /// `out += sum_j d_j K(. - j)` on a `bx x by` window for the cells and values `(j, d_j)` of
