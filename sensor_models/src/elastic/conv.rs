@@ -314,7 +314,6 @@ impl ConvPlans {
     }
 
     /// The kernels on the wrapped offset grid (row-major `2 ny x 2 nx`).
-    #[cfg(test)]
     pub(super) fn spatial(&self) -> &[Vec<f64>] {
         &self.spatial
     }

@@ -96,7 +96,7 @@ impl Reference {
             .iter()
             .map(|s| fft.forward(s.iter().map(|&v| Complex64::new(v, 0.0)).collect(), h))
             .collect();
-        let self_compliance = model.plans.spatial()[0][0];
+        let self_compliance = model.self_compliance();
         Self {
             grid,
             fft,

@@ -6,6 +6,13 @@ use super::{
 };
 
 impl HalfSpace {
+    /// The normal displacement at a cell's centre under a unit pressure on that cell alone
+    /// (the normal kernel at offset zero, m/Pa): what [`winkler_start`] sets its bed's
+    /// stiffness from.
+    pub(super) fn self_compliance(&self) -> f64 {
+        self.plans.spatial()[0][0]
+    }
+
     /// Solves the frictionless normal contact of the rigid indentor of `relief` (m) pressed
     /// with `force` (N): pressure >= 0, surface conforming to the indentor where it touches,
     /// free elsewhere. Polonsky-Keer conjugate gradients, load-controlled, to a relative
@@ -93,9 +100,8 @@ impl HalfSpace {
                 sparse,
                 budget,
             };
-            let self_compliance = kernel[(by - 1) * (2 * bx - 1) + bx - 1];
             polonsky_keer(
-                self_compliance,
+                self.self_compliance(),
                 &window,
                 area,
                 force,
