@@ -27,7 +27,7 @@ pub(super) fn gaussian_taps(sigma: f64) -> Vec<f32> {
 }
 
 /// Output values per block of [`weighted_sum`]: two AVX2 registers of `f32`.
-const LANES: usize = 16;
+pub(super) const LANES: usize = 16;
 
 /// `out[i] = sum_k taps[k] * src(k)[i]` for every `i` of `out`, summed in tap order: from
 /// the first product, or from `0.0 + ` the first product when `from_zero` (as a zeroed
@@ -37,7 +37,7 @@ const LANES: usize = 16;
 /// instead of the whole line being read and written back once per tap: the same products
 /// summed in the same order, so the same results to the bit.
 #[inline(always)]
-fn weighted_sum<'a>(
+pub(super) fn weighted_sum<'a>(
     taps: &[f32],
     src: impl Fn(usize) -> &'a [f32],
     out: &mut [f32],
@@ -72,18 +72,18 @@ fn weighted_sum<'a>(
 /// `out[i] = sum_k taps[k] * line[i + k]` for every `i` of `out` ("valid" correlation),
 /// summed in tap order from the first product (as `Iterator::sum` of the products would).
 #[inline(always)]
-fn correlate(line: &[f32], taps: &[f32], out: &mut [f32]) {
+pub(super) fn correlate(line: &[f32], taps: &[f32], out: &mut [f32]) {
     weighted_sum(taps, |k| &line[k..], out, false);
 }
 
 /// Buffers of the camera stage, kept between frames (see [`super::Frame`]).
 #[derive(Debug, Default)]
 pub(super) struct CameraScratch {
-    tmp: Vec<f32>,
-    line: Vec<f32>,
-    white: Vec<f32>,
-    coarse: Vec<f32>,
-    along_x: Vec<f32>,
+    pub(super) tmp: Vec<f32>,
+    pub(super) line: Vec<f32>,
+    pub(super) white: Vec<f32>,
+    pub(super) coarse: Vec<f32>,
+    pub(super) along_x: Vec<f32>,
     /// One channel's noise field.
     pub(super) noise: Vec<f32>,
 }
@@ -91,7 +91,7 @@ pub(super) struct CameraScratch {
 /// `v` resized to `len` (its old contents are left as they were: every user overwrites or
 /// fills it).
 #[inline(always)]
-fn sized(v: &mut Vec<f32>, len: usize) -> &mut [f32] {
+pub(super) fn sized(v: &mut Vec<f32>, len: usize) -> &mut [f32] {
     v.resize(len, 0.0);
     &mut v[..len]
 }

@@ -43,7 +43,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::SensorModel;
 use crate::contact::{Contact, Grid};
-use crate::elastic::{ContactSolution, HalfSpace, HalfSpaceSolution};
+use crate::elastic::{ContactSolution, HalfSpace, HalfSpaceSolution, SurfaceDisplacement};
 use crate::error::ParamError;
 use crate::observation::{DAIMON_SIZE, DaimonObservation, Observation, SensorKind};
 use crate::params::{Checker, SensorParams};
@@ -52,9 +52,11 @@ use crate::traction::{Traction, traction_of};
 mod camera;
 mod composite;
 mod normal;
+mod optics;
 
 use camera::{CameraScratch, blur_mm, correlated_noise, gaussian_taps};
 pub use composite::{COMPOSITE_SHAPE, composite};
+use optics::{BlurredResample, Footprint, Resample, add_blurred_box};
 
 /// Every Daimon model parameter (`assets/sensors/daimon.toml` documents each).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -148,6 +150,10 @@ pub struct Daimon {
     params: DaimonParams,
     solver: HalfSpace,
     blur: Vec<f32>,
+    /// The solver grid's fields onto the output grid.
+    resample: Resample,
+    /// The same followed by the blur, as one separable operator.
+    optics: BlurredResample,
 }
 
 /// Everything the model computed for one contact, before the camera.
@@ -175,10 +181,15 @@ impl Daimon {
             params.thickness,
         );
         let blur = gaussian_taps(params.blur_px);
+        let out = Grid::covering(params.width, params.width, DAIMON_SIZE, DAIMON_SIZE);
+        let resample = Resample::new(&grid, &out);
+        let optics = BlurredResample::new(&resample, &blur);
         Self {
             params,
             solver,
             blur,
+            resample,
+            optics,
         }
     }
 
@@ -216,32 +227,51 @@ impl Daimon {
     /// The noise-free deformation field of `contact`.
     pub fn field(&self, contact: &Contact) -> DaimonField {
         let n_out = DAIMON_SIZE * DAIMON_SIZE;
-        let mut f = Frame::default();
-        let (solved, iterations) = self.deform(contact, &mut f);
-        let uz = if iterations == 0 {
-            vec![0.0; self.solver.grid().len()]
-        } else {
-            self.solver.normal_displacement(&solved.pressure)
+        let (solved, iterations, disp) = self.deform(contact);
+        let Some(disp) = disp else {
+            return DaimonField {
+                solution: HalfSpaceSolution {
+                    contact: solved,
+                    uz: vec![0.0; self.solver.grid().len()],
+                    iterations,
+                },
+                depth: vec![0.0; n_out],
+                shear_x: vec![0.0; n_out],
+                shear_y: vec![0.0; n_out],
+            };
         };
-        let field = |v: Vec<f64>| if iterations == 0 { vec![0.0; n_out] } else { v };
+        let mut along_x = Vec::new();
+        let [mut depth, mut shear_x, mut shear_y] = [vec![], vec![], vec![]];
+        self.resample.apply(&disp.uz, &mut along_x, &mut depth);
+        self.resample.apply(&disp.ux, &mut along_x, &mut shear_x);
+        self.resample.apply(&disp.uy, &mut along_x, &mut shear_y);
+        // Inside (and just around) the contact the gel takes the indentor's exact shape at the
+        // output resolution: depth >= approach - relief wherever the indentor is lower.
+        let (coarse, out) = (*self.solver.grid(), self.output_grid());
+        let footprint = Footprint::new(&solved.pressure, &coarse, &out);
+        footprint.floors(contact, solved.approach, &out, |j, i0, floors| {
+            for (d, &f) in depth[j * out.nx + i0..].iter_mut().zip(floors) {
+                *d = d.max(f);
+            }
+        });
         DaimonField {
             solution: HalfSpaceSolution {
+                uz: self.solver.normal_displacement(&solved.pressure),
                 contact: solved,
-                uz,
                 iterations,
             },
-            depth: field(f.depth),
-            shear_x: field(f.shear_x),
-            shear_y: field(f.shear_y),
+            depth,
+            shear_x,
+            shear_y,
         }
     }
 
-    /// The contact solve and, when it touches (iterations > 0), the noise-free depth and
-    /// shear on the output grid, into `f` (left as it was otherwise).
-    fn deform(&self, contact: &Contact, f: &mut Frame) -> (ContactSolution, usize) {
+    /// The contact solve and, when it touches (iterations > 0), the surface displacement on
+    /// the solver grid.
+    fn deform(&self, contact: &Contact) -> (ContactSolution, usize, Option<SurfaceDisplacement>) {
         let (solved, iterations) = self.solve(contact);
         if iterations == 0 {
-            return (solved, iterations);
+            return (solved, iterations, None);
         }
         let p = &solved.pressure;
         // A traction in proportion to the pressure (no torsion) transforms the pressure
@@ -250,73 +280,137 @@ impl Daimon {
             Traction::Proportional(c) => self.solver.displacement_of_pressure(p, c),
             Traction::Field { qx, qy } => self.solver.displacement(p, &qx, &qy),
         };
-        let coarse = *self.solver.grid();
-        let out = self.output_grid();
-        let resample = Resample::new(&coarse, &out);
-        resample.apply(&disp.uz, &mut f.along_x, &mut f.depth);
-        resample.apply(&disp.ux, &mut f.along_x, &mut f.shear_x);
-        resample.apply(&disp.uy, &mut f.along_x, &mut f.shear_y);
-        // Inside (and just around) the contact the gel takes the indentor's exact shape at the
-        // output resolution: depth >= approach - relief wherever the indentor is lower.
-        let touching = dilate(
-            &p.iter().map(|&v| v > 0.0).collect::<Vec<_>>(),
-            coarse.nx,
-            coarse.ny,
-        );
-        let relief = contact.relief();
-        let approach = solved.approach;
-        let scale = coarse.nx as f64 / out.nx as f64;
-        let depth = &mut f.depth;
-        let xs: Vec<f64> = (0..out.nx).map(|i| out.x(i)).collect();
-        // Per output column, its coarse column.
-        let cols: Vec<usize> = (0..out.nx)
-            .map(|i| (((i as f64 + 0.5) * scale) as usize).min(coarse.nx - 1))
-            .collect();
-        let mut relief_row = vec![0.0; out.nx];
-        for (j, depth) in depth.chunks_exact_mut(out.nx).enumerate() {
-            let cj = ((j as f64 + 0.5) * scale) as usize;
-            let row = &touching[cj.min(coarse.ny - 1) * coarse.nx..][..coarse.nx];
-            // The run of output columns over touching coarse cells (in order, as `cols` is).
-            let Some(i0) = cols.iter().position(|&c| row[c]) else {
-                continue;
-            };
-            let i1 = cols.iter().rposition(|&c| row[c]).map_or(i0, |i| i + 1);
-            relief.at_row(&xs[i0..i1], out.y(j), &mut relief_row[i0..i1]);
-            for i in i0..i1 {
-                if row[cols[i]] {
-                    depth[i] = depth[i].max(approach - relief_row[i]);
-                }
-            }
-        }
-        (solved, iterations)
+        (solved, iterations, Some(disp))
     }
 
     /// The observation the camera and vendor software would report for `field`.
     pub fn image(&self, field: &DaimonField, rng: &mut ChaCha8Rng) -> DaimonObservation {
         let mut f = Frame::default();
         let fields = [&field.depth[..], &field.shear_x, &field.shear_y];
-        self.camera(Some(fields), rng, &mut f.channels, &mut f.camera)
+        self.blur_field(fields, &mut f.channels, &mut f.camera);
+        self.camera(rng, &mut f.channels, &mut f.camera)
     }
 
-    /// The camera and the reconstruction over the noise-free depth and shear `fields` (m;
-    /// `None`: all zero), with the buffers `channels` and `s`.
+    /// The blurred depth and shear (mm) of the output-grid `fields` (m) into `channels`, one
+    /// after the other: the camera's optics over the public field.
+    fn blur_field(&self, fields: [&[f64]; 3], channels: &mut Vec<f32>, s: &mut CameraScratch) {
+        channels.resize(3 * DAIMON_SIZE * DAIMON_SIZE, 0.0);
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { self.blur_field_avx2(fields, channels, s) };
+        }
+        self.blur_field_generic(fields, channels, s)
+    }
+
+    /// [`Daimon::blur_field`] compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn blur_field_avx2(&self, fields: [&[f64]; 3], channels: &mut [f32], s: &mut CameraScratch) {
+        self.blur_field_generic(fields, channels, s)
+    }
+
+    #[inline(always)]
+    fn blur_field_generic(&self, fields: [&[f64]; 3], channels: &mut [f32], s: &mut CameraScratch) {
+        let n = DAIMON_SIZE;
+        for (src, dst) in fields.into_iter().zip(channels.chunks_exact_mut(n * n)) {
+            blur_mm(src, n, &self.blur, dst, s);
+        }
+    }
+
+    /// The blurred depth and shear (mm) of a contact into `channels`, straight from the
+    /// solver grid's displacement `disp` (`optics.rs`): the same optics as
+    /// [`Daimon::blur_field`] of [`Daimon::field`], in another order.
+    fn blur_contact(
+        &self,
+        contact: &Contact,
+        solved: &ContactSolution,
+        disp: &SurfaceDisplacement,
+        f: &mut Frame,
+    ) {
+        let n = DAIMON_SIZE;
+        let Frame {
+            channels,
+            camera: s,
+            gel,
+            boxed,
+        } = f;
+        channels.resize(3 * n * n, 0.0);
+        gel.resize(n, 0.0);
+        let (coarse, out) = (*self.solver.grid(), self.output_grid());
+        // Where the indentor is above the interpolated gel, the depth it raises the gel by,
+        // over the box of output pixels the contact spans.
+        let footprint = Footprint::new(&solved.pressure, &coarse, &out);
+        let (rows, cols) = (footprint.rows.clone(), footprint.cols.clone());
+        boxed.clear();
+        boxed.resize(rows.len() * cols.len(), 0.0);
+        footprint.floors(contact, solved.approach, &out, |j, i0, floors| {
+            let gel = &mut gel[..floors.len()];
+            self.resample.row(&disp.uz, j, i0, gel);
+            let at = (j - rows.start) * cols.len() + i0 - cols.start;
+            for ((b, &f), &v) in boxed[at..].iter_mut().zip(floors).zip(&*gel) {
+                *b = if f > v { ((f - v) * 1e3) as f32 } else { 0.0 };
+            }
+        });
+        let fields = [&disp.uz[..], &disp.ux, &disp.uy];
+        let raised = Raised { boxed, rows, cols };
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { self.blur_contact_avx2(fields, raised, channels, s) };
+        }
+        self.blur_contact_generic(fields, raised, channels, s)
+    }
+
+    /// The linear part of [`Daimon::blur_contact`] compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn blur_contact_avx2(
+        &self,
+        fields: [&[f64]; 3],
+        raised: Raised<'_>,
+        channels: &mut [f32],
+        s: &mut CameraScratch,
+    ) {
+        self.blur_contact_generic(fields, raised, channels, s)
+    }
+
+    /// The solver grid's `fields` resampled and blurred into `channels`, and the blur of
+    /// the depth the indentor raises added to the depth.
+    #[inline(always)]
+    fn blur_contact_generic(
+        &self,
+        fields: [&[f64]; 3],
+        raised: Raised<'_>,
+        channels: &mut [f32],
+        s: &mut CameraScratch,
+    ) {
+        let n = DAIMON_SIZE;
+        for (src, dst) in fields.into_iter().zip(channels.chunks_exact_mut(n * n)) {
+            self.optics.apply(src, dst, s);
+        }
+        let Raised { boxed, rows, cols } = raised;
+        add_blurred_box(boxed, rows, cols, n, &self.blur, &mut channels[..n * n], s);
+    }
+
+    /// The camera and the reconstruction over the blurred depth and shear `channels` (mm):
+    /// spatially correlated errors, the depth quantized, the channels interleaved.
     ///
     /// Compiled twice, for the baseline x86-64 (SSE2) and for AVX2, and the AVX2 build run
     /// where the CPU has it: twice the vector width for the convolutions, the same results
     /// to the bit (IEEE operations lane by lane, and Rust never fuses a multiply and an add).
     fn camera(
         &self,
-        fields: Option<[&[f64]; 3]>,
         rng: &mut ChaCha8Rng,
-        channels: &mut Vec<f32>,
+        channels: &mut [f32],
         s: &mut CameraScratch,
     ) -> DaimonObservation {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2, checked just above.
-            return unsafe { self.camera_avx2(fields, rng, channels, s) };
+            return unsafe { self.camera_avx2(rng, channels, s) };
         }
-        self.camera_generic(fields, rng, channels, s)
+        self.camera_generic(rng, channels, s)
     }
 
     /// [`Daimon::camera`] compiled for AVX2.
@@ -324,40 +418,25 @@ impl Daimon {
     #[target_feature(enable = "avx2")]
     fn camera_avx2(
         &self,
-        fields: Option<[&[f64]; 3]>,
         rng: &mut ChaCha8Rng,
-        channels: &mut Vec<f32>,
+        channels: &mut [f32],
         s: &mut CameraScratch,
     ) -> DaimonObservation {
-        self.camera_generic(fields, rng, channels, s)
+        self.camera_generic(rng, channels, s)
     }
 
     /// The body of [`Daimon::camera`], inlined into each build.
     #[inline(always)]
     fn camera_generic(
         &self,
-        fields: Option<[&[f64]; 3]>,
         rng: &mut ChaCha8Rng,
-        channels: &mut Vec<f32>,
+        channels: &mut [f32],
         s: &mut CameraScratch,
     ) -> DaimonObservation {
         let n = DAIMON_SIZE;
         let p = &self.params;
-        channels.resize(3 * n * n, 0.0);
         let (depth, shear) = channels.split_at_mut(n * n);
         let (sx, sy) = shear.split_at_mut(n * n);
-        match fields {
-            Some(fields) => {
-                for (src, dst) in fields.into_iter().zip([&mut *depth, &mut *sx, &mut *sy]) {
-                    blur_mm(src, n, &self.blur, dst, s);
-                }
-            }
-            None => {
-                for dst in [&mut *depth, &mut *sx, &mut *sy] {
-                    dst.fill(0.0);
-                }
-            }
-        }
         // The reconstruction's errors: one correlated field per channel, drawn in the order
         // depth, shear x, shear y.
         let px_mm = p.width * 1e3 / n as f64;
@@ -415,8 +494,8 @@ impl SensorModel for Daimon {
     }
 
     fn observe(&self, contact: &Contact, rng: &mut ChaCha8Rng) -> Observation {
-        // `image(&field(contact))`, on this thread's buffers and without the parts of the
-        // field that the observation does not show (the solver grid's normal displacement).
+        // `image(&field(contact))`, on this thread's buffers and without the unblurred
+        // field, which the observation does not show (`optics.rs`).
         FRAME.with(|cell| {
             let mut fresh = Frame::default();
             let mut held = cell.try_borrow_mut();
@@ -424,17 +503,15 @@ impl SensorModel for Daimon {
                 Ok(f) => &mut **f,
                 Err(_) => &mut fresh,
             };
-            let (_, iterations) = self.deform(contact, f);
-            let Frame {
-                depth,
-                shear_x,
-                shear_y,
-                channels,
-                camera,
-                ..
-            } = f;
-            let fields = (iterations > 0).then_some([&depth[..], &shear_x[..], &shear_y[..]]);
-            Observation::Daimon(self.camera(fields, rng, channels, camera))
+            let (solved, _, disp) = self.deform(contact);
+            match disp {
+                Some(disp) => self.blur_contact(contact, &solved, &disp, f),
+                None => {
+                    f.channels.clear();
+                    f.channels.resize(3 * DAIMON_SIZE * DAIMON_SIZE, 0.0);
+                }
+            }
+            Observation::Daimon(self.camera(rng, &mut f.channels, &mut f.camera))
         })
     }
 
@@ -469,122 +546,31 @@ pub(crate) fn bisect_force(approach: impl Fn(f64) -> f64, depth: f64) -> f64 {
     (0.5 * (lo + hi)).exp()
 }
 
-/// The buffers of one frame, some 3 MB, kept per thread between frames ([`FRAME`]): fresh
+/// The buffers of one frame, some 1.5 MB, kept per thread between frames ([`FRAME`]): fresh
 /// allocations of that size cost more in page faults than the frame's arithmetic.
 #[derive(Debug, Default)]
 struct Frame {
-    /// Noise-free depth and shear on the output grid (m).
-    depth: Vec<f64>,
-    shear_x: Vec<f64>,
-    shear_y: Vec<f64>,
-    /// Resampling's rows interpolated along x.
-    along_x: Vec<f64>,
     /// The three camera channels (mm), one after the other.
     channels: Vec<f32>,
     camera: CameraScratch,
+    /// The interpolated gel's depth over a row of the contact (m).
+    gel: Vec<f64>,
+    /// The depth the indentor raises the interpolated gel by (mm), over the box of output
+    /// pixels the contact spans (zero where it does not).
+    boxed: Vec<f32>,
+}
+
+/// The depth the indentor raises the gel by, over the box of the output image where it is
+/// non-zero.
+struct Raised<'a> {
+    boxed: &'a [f32],
+    rows: std::ops::Range<usize>,
+    cols: std::ops::Range<usize>,
 }
 
 thread_local! {
     /// This thread's frame buffers.
     static FRAME: std::cell::RefCell<Frame> = std::cell::RefCell::default();
-}
-
-/// Bilinear resampling of cell-centred fields from one grid to another of the same extent,
-/// with the weights of each output row and column computed once.
-struct Resample {
-    from: Grid,
-    to: Grid,
-    /// Per output column: the two source columns and the weight of the second.
-    cols: Vec<(usize, usize, f64)>,
-    /// Per output row: the two source rows and the weight of the second.
-    rows: Vec<(usize, usize, f64)>,
-}
-
-impl Resample {
-    fn new(from: &Grid, to: &Grid) -> Self {
-        let axis = |n_from: usize, n_to: usize| -> Vec<(usize, usize, f64)> {
-            let s = n_from as f64 / n_to as f64;
-            (0..n_to)
-                .map(|i| {
-                    let f = ((i as f64 + 0.5) * s - 0.5).clamp(0.0, (n_from - 1) as f64);
-                    let i0 = f.floor() as usize;
-                    (i0, (i0 + 1).min(n_from - 1), f.fract())
-                })
-                .collect()
-        };
-        Self {
-            from: *from,
-            to: *to,
-            cols: axis(from.nx, to.nx),
-            rows: axis(from.ny, to.ny),
-        }
-    }
-
-    /// `v` (on `from`) resampled onto `to`: each source row interpolated along x once, then
-    /// adjacent rows blended (the same products and sums as interpolating pixel by pixel).
-    fn apply(&self, v: &[f64], along_x: &mut Vec<f64>, out: &mut Vec<f64>) {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2, checked just above.
-            return unsafe { self.apply_avx2(v, along_x, out) };
-        }
-        self.apply_generic(v, along_x, out)
-    }
-
-    /// [`Resample::apply`] compiled for AVX2 (the same results, as for the camera).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn apply_avx2(&self, v: &[f64], along_x: &mut Vec<f64>, out: &mut Vec<f64>) {
-        self.apply_generic(v, along_x, out)
-    }
-
-    #[inline(always)]
-    fn apply_generic(&self, v: &[f64], along_x: &mut Vec<f64>, out: &mut Vec<f64>) {
-        let (nx, tx) = (self.from.nx, self.to.nx);
-        along_x.resize(self.from.ny * tx, 0.0);
-        out.resize(self.to.len(), 0.0);
-        for (src, dst) in v.chunks_exact(nx).zip(along_x.chunks_exact_mut(tx)) {
-            for (d, &(x0, x1, t)) in dst.iter_mut().zip(&self.cols) {
-                *d = src[x0] * (1.0 - t) + src[x1] * t;
-            }
-        }
-        for (o, &(y0, y1, t)) in out.chunks_exact_mut(tx).zip(&self.rows) {
-            let (top, bot) = (
-                &along_x[y0 * tx..(y0 + 1) * tx],
-                &along_x[y1 * tx..(y1 + 1) * tx],
-            );
-            for ((o, a), b) in o.iter_mut().zip(top).zip(bot) {
-                *o = a * (1.0 - t) + b * t;
-            }
-        }
-    }
-}
-
-/// A mask grown by one cell in each direction.
-fn dilate(mask: &[bool], nx: usize, ny: usize) -> Vec<bool> {
-    let mut out = mask.to_vec();
-    for j in 0..ny {
-        for i in 0..nx {
-            if mask[j * nx + i] {
-                for (dj, di) in [
-                    (-1i64, 0i64),
-                    (1, 0),
-                    (0, -1),
-                    (0, 1),
-                    (-1, -1),
-                    (-1, 1),
-                    (1, -1),
-                    (1, 1),
-                ] {
-                    let (y, x) = (j as i64 + dj, i as i64 + di);
-                    if y >= 0 && x >= 0 && (y as usize) < ny && (x as usize) < nx {
-                        out[y as usize * nx + x as usize] = true;
-                    }
-                }
-            }
-        }
-    }
-    out
 }
 
 #[cfg(test)]

@@ -496,28 +496,8 @@ fn the_fast_frame_agrees_with_the_unoptimized_one_within_the_quantization_step()
             unreachable!()
         };
         let r = slow.image(&refr, &mut rng_slow);
-        let (mut flips, mut worst_depth, mut worst_shear) = (0, 0.0f32, 0.0f32);
-        for (k, (x, y)) in o.image.iter().zip(&r.image).enumerate() {
-            let d = (x - y).abs();
-            if k % 3 == 0 {
-                worst_depth = worst_depth.max(d);
-                flips += usize::from(d > 0.0);
-            } else {
-                worst_shear = worst_shear.max(d);
-            }
-        }
-        println!(
-            "{name}: {} iterations; depth differs on {flips} of {} px (max {worst_depth} mm), \
-             shear by at most {worst_shear} mm",
-            fast.solution.iterations,
-            o.image.len() / 3
-        );
-        assert!(
-            worst_depth <= step * 1.0001,
-            "{name}: depth {worst_depth} mm"
-        );
-        assert!(flips <= 50, "{name}: {flips} px differ");
-        assert!(worst_shear <= 1e-6, "{name}: shear {worst_shear} mm");
+        println!("{name}: {} iterations", fast.solution.iterations);
+        assert_same_observation(name, &o, &r, step);
         // Both paths leave the noise stream in the same place.
         assert_eq!(rng_fast.get_word_pos(), rng_slow.get_word_pos(), "{name}");
     }
@@ -564,14 +544,46 @@ fn the_shipped_solver_tolerance_leaves_the_depth_within_a_tenth_of_its_step() {
 
 #[test]
 fn observe_is_image_of_field() {
-    // The thread-buffer path of `observe` and the public `image(field(..))` are one frame.
+    // The thread-buffer path of `observe` (the solver grid's fields resampled and blurred in
+    // one operator, `optics.rs`) and the public `image(field(..))` (resampled, clamped, then
+    // blurred) are one frame up to f32 rounding, from the same noise stream.
     let m = Daimon::new(DaimonParams::builtin());
+    let step = m.params().depth_step_mm as f32;
     for (name, c) in agreement_contacts() {
         let mut a = ChaCha8Rng::seed_from_u64(5);
         let mut b = ChaCha8Rng::seed_from_u64(5);
         let Observation::Daimon(o) = m.observe(&c, &mut a) else {
             unreachable!()
         };
-        assert_eq!(o, m.image(&m.field(&c), &mut b), "{name}");
+        assert_same_observation(name, &o, &m.image(&m.field(&c), &mut b), step);
+        assert_eq!(a.get_word_pos(), b.get_word_pos(), "{name}");
     }
+}
+
+/// Two observations of one contact from the same noise stream, computed in another order:
+/// the shear to f32 rounding, the depth to at most one quantization `step` (mm), and that
+/// only on the few pixels where the two roundings fall on opposite sides of a step's
+/// midpoint.
+fn assert_same_observation(name: &str, o: &DaimonObservation, r: &DaimonObservation, step: f32) {
+    let (mut flips, mut worst_depth, mut worst_shear) = (0, 0.0f32, 0.0f32);
+    for (k, (x, y)) in o.image.iter().zip(&r.image).enumerate() {
+        let d = (x - y).abs();
+        if k % 3 == 0 {
+            worst_depth = worst_depth.max(d);
+            flips += usize::from(d > 0.0);
+        } else {
+            worst_shear = worst_shear.max(d);
+        }
+    }
+    println!(
+        "{name}: depth differs on {flips} of {} px (max {worst_depth} mm), shear by at most \
+         {worst_shear} mm",
+        o.image.len() / 3
+    );
+    assert!(
+        worst_depth <= step * 1.0001,
+        "{name}: depth {worst_depth} mm"
+    );
+    assert!(flips <= 50, "{name}: {flips} px differ");
+    assert!(worst_shear <= 1e-6, "{name}: shear {worst_shear} mm");
 }

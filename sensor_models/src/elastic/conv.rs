@@ -156,10 +156,42 @@ impl ConvPlan {
     }
 
     /// Sets `acc` to the sum of `spectrum(kernel) * load * factor` over the
-    /// `(kernel, factor, load spectrum)` of `terms`.
+    /// `(kernel, factor, load spectrum)` of `terms`, summed in order from zero (compiled for
+    /// AVX2 too; three terms, the general displacement's, in one pass over the spectra).
     pub(super) fn multiply(&self, terms: &[(usize, f64, &[Complex64])], acc: &mut Vec<Complex64>) {
-        acc.clear();
         acc.resize(terms[0].2.len(), Complex64::default());
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { self.multiply_avx2(terms, acc) };
+        }
+        self.multiply_generic(terms, acc)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn multiply_avx2(&self, terms: &[(usize, f64, &[Complex64])], acc: &mut [Complex64]) {
+        self.multiply_generic(terms, acc)
+    }
+
+    #[inline(always)]
+    fn multiply_generic(&self, terms: &[(usize, f64, &[Complex64])], acc: &mut [Complex64]) {
+        if let &[(k0, f0, v0), (k1, f1, v1), (k2, f2, v2)] = terms {
+            let (k0, k1, k2) = (self.kernel(k0), self.kernel(k1), self.kernel(k2));
+            let kernels = k0.iter().zip(k1).zip(k2);
+            let loads = v0.iter().zip(v1).zip(v2);
+            for (a, (((&k0, &k1), &k2), ((&v0, &v1), &v2))) in
+                acc.iter_mut().zip(kernels.zip(loads))
+            {
+                let mut sum = Complex64::default();
+                sum += k0 * v0 * f0;
+                sum += k1 * v1 * f1;
+                sum += k2 * v2 * f2;
+                *a = sum;
+            }
+            return;
+        }
+        acc.fill(Complex64::default());
         for &(kernel, factor, spec) in terms {
             let k = self.kernel(kernel);
             for ((a, k), v) in acc.iter_mut().zip(k).zip(spec) {
