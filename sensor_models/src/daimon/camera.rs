@@ -127,16 +127,60 @@ pub(super) fn blur_mm(src: &[f64], n: usize, taps: &[f32], out: &mut [f32], s: &
     }
 }
 
+/// The fewest nodes per standard deviation of the field that the correlated noise's lattice
+/// keeps (see [`noise_lattice`]).
+const MIN_NODE_SIGMA: f64 = 1.5;
+
+/// The lattice [`correlated_noise`] draws on for a field of Gaussian autocorrelation with
+/// standard deviation `sigma_px` (px): nodes every `c` pixels, and the standard deviation of
+/// the Gaussian that blurs the nodes' white noise, in nodes.
+///
+/// Bilinear interpolation from nodes `c` px apart smooths the field further, by a variance
+/// of `(c^2 - 1) / 6` px^2 on average over a cell (the mean of `u (1 - u) c^2` over the
+/// cell's offsets `u = p / c`), so the nodes' blur makes up the rest of `sigma_px^2` and the
+/// field's autocorrelation keeps its width. The lattice is the coarsest whose blur still
+/// spans [`MIN_NODE_SIGMA`] nodes: there the correlation at every lag is within 0.005 of the
+/// target on average over positions, and varies with the position in a cell by less than
+/// 0.05 (`tests::the_correlated_noise_has_the_stated_autocorrelation` computes both exactly).
+pub(super) fn noise_lattice(sigma_px: f64) -> (usize, f64) {
+    let node_sigma = |c: usize| {
+        (sigma_px * sigma_px - (c * c - 1) as f64 / 6.0)
+            .max(0.0)
+            .sqrt()
+            / c as f64
+    };
+    let mut c = 1;
+    while node_sigma(c + 1) >= MIN_NODE_SIGMA {
+        c += 1;
+    }
+    (c, node_sigma(c))
+}
+
+/// Bilinear weights along one axis of [`correlated_noise`] for each of `n` fine indices: the
+/// node to its left and the two weights, with the 1-D variance of the interpolated value
+/// `(1-u)^2 + u^2 + 2 u (1-u) rho1` (`rho1` the correlation of neighbouring nodes) folded into
+/// the normalisation (the correlation is separable, so the 2-D variance is the product).
+pub(super) fn noise_axis(n: usize, c: usize, rho1: f32) -> Vec<(usize, f32, f32)> {
+    (0..n)
+        .map(|i| {
+            let (i0, u) = (i / c, (i % c) as f32 / c as f32);
+            let var = (1.0 - u).powi(2) + u * u + 2.0 * u * (1.0 - u) * rho1;
+            let norm = 1.0 / var.sqrt();
+            (i0, (1.0 - u) * norm, u * norm)
+        })
+        .collect()
+}
+
 /// A stationary Gaussian random field on an `n x n` image, unit variance, with Gaussian
 /// autocorrelation `exp(-r^2 / (4 sigma_px^2))` (white noise blurred by a Gaussian of standard
 /// deviation `sigma_px` px, so the 1/e correlation length is `2 sigma_px`); white noise when
 /// `sigma_px` is below half a pixel. Written into `out` (`n * n`).
 ///
-/// Cheap: the white noise is drawn and blurred on a grid `c = floor(sigma_px / 2)` times
-/// coarser (a separable blur, "valid" convolution over a margin, so the field is stationary up
-/// to the edges) and interpolated bilinearly, with the interpolation's slight variance loss
-/// between nodes compensated exactly. Draws `(m + 2 r)^2` standard normals from `rng`, row by
-/// row, `m ~ n / c` nodes and `r` the blur radius.
+/// Cheap: the white noise is drawn and blurred on a lattice `c` times coarser
+/// ([`noise_lattice`]; a separable blur, "valid" convolution over a margin, so the field is
+/// stationary up to the edges) and interpolated bilinearly, with the interpolation's slight
+/// variance loss between nodes compensated exactly. Draws `(m + 2 r)^2` standard normals from
+/// `rng`, row by row, `m ~ n / c` nodes and `r` the blur radius.
 #[inline(always)]
 pub(super) fn correlated_noise(
     n: usize,
@@ -149,8 +193,8 @@ pub(super) fn correlated_noise(
         fill_standard_normal(rng, out);
         return;
     }
-    let c = ((sigma_px / 2.0).floor() as usize).max(1);
-    let taps = gaussian_taps(sigma_px / c as f64);
+    let (c, node_sigma) = noise_lattice(sigma_px);
+    let taps = gaussian_taps(node_sigma);
     let r = taps.len() / 2;
     // Coarse nodes at fine pixels 0, c, 2c, ...; one more for the last interpolation cell.
     let m = (n - 1) / c + 2;
@@ -172,17 +216,7 @@ pub(super) fn correlated_noise(
     // correlation between neighbouring nodes is rho1.
     let s2: f32 = taps.iter().map(|t| t * t).sum();
     let rho1 = taps.windows(2).map(|p| p[0] * p[1]).sum::<f32>() / s2;
-    // Bilinear weights along one axis for each fine index, with the 1-D variance of the
-    // interpolated value (1-u)^2 + u^2 + 2 u (1-u) rho1 folded into the normalisation (the
-    // correlation is separable, so the 2-D variance is the product).
-    let axis: Vec<(usize, f32, f32)> = (0..n)
-        .map(|i| {
-            let (i0, u) = (i / c, (i % c) as f32 / c as f32);
-            let var = (1.0 - u).powi(2) + u * u + 2.0 * u * (1.0 - u) * rho1;
-            let norm = 1.0 / var.sqrt();
-            (i0, (1.0 - u) * norm, u * norm)
-        })
-        .collect();
+    let axis = noise_axis(n, c, rho1);
     // Each coarse row interpolated along x once, then the rows blended.
     let along_x = sized(&mut s.along_x, m * n);
     for (row, ax) in coarse.chunks_exact(m).zip(along_x.chunks_exact_mut(n)) {
@@ -251,7 +285,67 @@ pub(super) fn round(x: f32) -> f32 {
 
 #[cfg(test)]
 mod tests {
-    use super::round;
+    use super::{gaussian_taps, noise_axis, noise_lattice, round};
+
+    #[test]
+    fn the_correlated_noise_has_the_stated_autocorrelation() {
+        // The generator's exact correlation between fine pixels `i` and `i + lag` along one
+        // axis (the 2-D one is the product of the two axes'): the nodes' covariance is the
+        // autocorrelation of the taps that blur their white noise, the interpolation weights
+        // are `noise_axis`'s. Against the target exp(-(lag / (2 sigma))^2): the mean over
+        // positions within 0.005 at every lag up to three correlation lengths, the variation
+        // with the position in a lattice cell under 0.05, the variance 1. From 0.8 px up (at
+        // half a pixel, the threshold of white noise, three taps cannot be Gaussian).
+        let n = 224;
+        for sigma in [0.8, 1.5, 2.5, 3.3, 0.5 / (24.0 / 224.0), 6.0, 9.0, 20.0] {
+            let (c, node_sigma) = noise_lattice(sigma);
+            let taps: Vec<f64> = gaussian_taps(node_sigma)
+                .iter()
+                .map(|&t| t.into())
+                .collect();
+            let s2: f64 = taps.iter().map(|t| t * t).sum();
+            let cov = |d: i64| -> f64 {
+                let d = d.unsigned_abs() as usize;
+                taps.iter()
+                    .zip(taps.iter().skip(d))
+                    .map(|(a, b)| a * b)
+                    .sum::<f64>()
+                    / s2
+            };
+            let rho1 = (cov(1)) as f32;
+            let axis = noise_axis(n, c, rho1);
+            let corr = |i: usize, j: usize| -> f64 {
+                let ((p, a0, a1), (q, b0, b1)) = (axis[i], axis[j]);
+                let (a0, a1, b0, b1) = (a0 as f64, a1 as f64, b0 as f64, b1 as f64);
+                let d = p as i64 - q as i64;
+                a0 * b0 * cov(d) + a0 * b1 * cov(d - 1) + a1 * b0 * cov(d + 1) + a1 * b1 * cov(d)
+            };
+            let ell = 2.0 * sigma;
+            let (mut worst_mean, mut worst_spread) = (0.0f64, 0.0f64);
+            for lag in 0..=(3.0 * ell) as usize {
+                let v: Vec<f64> = (0..n - lag).map(|i| corr(i, i + lag)).collect();
+                let mean = v.iter().sum::<f64>() / v.len() as f64;
+                let (lo, hi) = v
+                    .iter()
+                    .fold((f64::MAX, f64::MIN), |(l, h), &x| (l.min(x), h.max(x)));
+                let target = (-(lag as f64 / ell).powi(2)).exp();
+                worst_mean = worst_mean.max((mean - target).abs());
+                worst_spread = worst_spread.max(hi - lo);
+                if lag == 0 {
+                    assert!(
+                        (lo - 1.0).abs() < 1e-5 && (hi - 1.0).abs() < 1e-5,
+                        "{sigma}: {lo} {hi}"
+                    );
+                }
+            }
+            println!(
+                "sigma {sigma:.3} px: nodes every {c} px, blur {node_sigma:.3} nodes; mean within \
+                 {worst_mean:.4}, position spread {worst_spread:.4}"
+            );
+            assert!(worst_mean < 0.005, "{sigma}: {worst_mean}");
+            assert!(worst_spread < 0.05, "{sigma}: {worst_spread}");
+        }
+    }
 
     #[test]
     fn round_is_the_library_round_to_the_bit() {

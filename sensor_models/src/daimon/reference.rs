@@ -245,8 +245,10 @@ fn correlated_noise(n: usize, sigma_px: f64, rng: &mut ChaCha8Rng) -> Vec<f32> {
             .map(|_| rng.sample::<f32, _>(StandardNormal))
             .collect();
     }
-    let c = ((sigma_px / 2.0).floor() as usize).max(1);
-    let taps = gaussian_taps(sigma_px / c as f64);
+    // The lattice is the model's ([`super::camera::noise_lattice`]); the rest is drawn,
+    // blurred and interpolated straightforwardly.
+    let (c, node_sigma) = super::camera::noise_lattice(sigma_px);
+    let taps = gaussian_taps(node_sigma);
     let r = taps.len() / 2;
     // Coarse nodes at fine pixels 0, c, 2c, ...; one more for the last interpolation cell.
     let m = (n - 1) / c + 2;
