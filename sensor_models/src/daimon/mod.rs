@@ -333,10 +333,10 @@ impl Daimon {
             channels,
             camera: s,
             gel,
+            along_x,
             boxed,
         } = f;
         channels.resize(3 * n * n, 0.0);
-        gel.resize(n, 0.0);
         let (coarse, out) = (*self.solver.grid(), self.output_grid());
         // Where the indentor is above the interpolated gel, the depth it raises the gel by,
         // over the box of output pixels the contact spans.
@@ -344,11 +344,11 @@ impl Daimon {
         let (rows, cols) = (footprint.rows.clone(), footprint.cols.clone());
         boxed.clear();
         boxed.resize(rows.len() * cols.len(), 0.0);
+        self.resample
+            .apply_box(&disp.uz, rows.clone(), cols.clone(), along_x, gel);
         footprint.floors(contact, solved.approach, &out, |j, i0, floors| {
-            let gel = &mut gel[..floors.len()];
-            self.resample.row(&disp.uz, j, i0, gel);
             let at = (j - rows.start) * cols.len() + i0 - cols.start;
-            for ((b, &f), &v) in boxed[at..].iter_mut().zip(floors).zip(&*gel) {
+            for ((b, &f), &v) in boxed[at..].iter_mut().zip(floors).zip(&gel[at..]) {
                 *b = if f > v { ((f - v) * 1e3) as f32 } else { 0.0 };
             }
         });
@@ -553,8 +553,10 @@ struct Frame {
     /// The three camera channels (mm), one after the other.
     channels: Vec<f32>,
     camera: CameraScratch,
-    /// The interpolated gel's depth over a row of the contact (m).
+    /// The interpolated gel's depth over the box of output pixels the contact spans (m).
     gel: Vec<f64>,
+    /// The source rows of that box interpolated along x.
+    along_x: Vec<f64>,
     /// The depth the indentor raises the interpolated gel by (mm), over the box of output
     /// pixels the contact spans (zero where it does not).
     boxed: Vec<f32>,

@@ -91,16 +91,39 @@ impl Resample {
         }
     }
 
-    /// Output pixels `i0 .. i0 + out.len()` of row `j` of [`Resample::apply`], to the bit.
-    #[inline(always)]
-    pub(super) fn row(&self, v: &[f64], j: usize, i0: usize, out: &mut [f64]) {
-        let nx = self.from.nx;
-        let (y0, y1, ty) = self.rows[j];
-        let (top, bot) = (&v[y0 * nx..][..nx], &v[y1 * nx..][..nx]);
-        for (o, &(x0, x1, tx)) in out.iter_mut().zip(&self.cols[i0..]) {
-            let a = top[x0] * (1.0 - tx) + top[x1] * tx;
-            let b = bot[x0] * (1.0 - tx) + bot[x1] * tx;
-            *o = a * (1.0 - ty) + b * ty;
+    /// [`Resample::apply`] over the box `rows x cols` of the output grid alone, to the bit,
+    /// into `out` (row-major over the box), with `along_x` holding the source rows the box
+    /// needs interpolated along x over its columns.
+    pub(super) fn apply_box(
+        &self,
+        v: &[f64],
+        rows: Range<usize>,
+        cols: Range<usize>,
+        along_x: &mut Vec<f64>,
+        out: &mut Vec<f64>,
+    ) {
+        let (nx, bw) = (self.from.nx, cols.len());
+        out.resize(rows.len() * bw, 0.0);
+        if rows.is_empty() || bw == 0 {
+            return;
+        }
+        let first = self.rows[rows.start].0;
+        let last = self.rows[rows.end - 1].1;
+        along_x.resize((last + 1 - first) * bw, 0.0);
+        for (src, dst) in v[first * nx..(last + 1) * nx]
+            .chunks_exact(nx)
+            .zip(along_x.chunks_exact_mut(bw))
+        {
+            for (d, &(x0, x1, t)) in dst.iter_mut().zip(&self.cols[cols.clone()]) {
+                *d = src[x0] * (1.0 - t) + src[x1] * t;
+            }
+        }
+        for (o, &(y0, y1, t)) in out.chunks_exact_mut(bw).zip(&self.rows[rows]) {
+            let top = &along_x[(y0 - first) * bw..][..bw];
+            let bot = &along_x[(y1 - first) * bw..][..bw];
+            for ((o, a), b) in o.iter_mut().zip(top).zip(bot) {
+                *o = a * (1.0 - t) + b * t;
+            }
         }
     }
 }
@@ -229,6 +252,79 @@ pub(super) struct BlurAxis {
     w64: Vec<f64>,
     /// The same, for the pass over the first pass's output (f32, mm).
     w32: Vec<f32>,
+    /// The outputs whose bands repeat with the grids' common period, if any.
+    periods: Option<Periods>,
+}
+
+/// Outputs `m q .. (m + 1) q` for `m` in `range` take the same weights, from sources shifted
+/// by `p` cells per period (`q` outputs span `p` sources: 7 and 2 for 64 cells onto 224
+/// pixels), so a period is one small dense product, vectorized across its outputs.
+#[derive(Debug)]
+struct Periods {
+    q: usize,
+    p: usize,
+    range: Range<usize>,
+    /// The first source of period `m`'s window is `m p + first`.
+    first: i64,
+    /// Sources per window.
+    window: usize,
+    /// `window x PERIOD_LANES`: the weight of each window source for each output.
+    dense: Vec<f64>,
+}
+
+/// The most outputs per period that [`Periods`] vectorizes.
+const PERIOD_LANES: usize = 8;
+
+impl Periods {
+    /// The periodic part of the bands (`start`, `w64`, `width` per output), if the period
+    /// fits [`PERIOD_LANES`]: the longest run of periods whose bands equal those of the
+    /// middle period, shifted, to 1e-12 (the resampling positions are periodic up to
+    /// rounding).
+    fn find(n_from: usize, start: &[usize], w64: &[f64], width: usize) -> Option<Self> {
+        let n_to = start.len();
+        let g = gcd(n_from, n_to);
+        let (q, p) = (n_to / g, n_from / g);
+        if q > PERIOD_LANES || g < 3 {
+            return None;
+        }
+        let mid = g / 2;
+        let off = |m: usize, k: usize| start[m * q + k] as i64 - (m * p) as i64;
+        let band = |i: usize| &w64[i * width..(i + 1) * width];
+        let regular = |m: usize| {
+            (0..q).all(|k| {
+                off(m, k) == off(mid, k)
+                    && band(m * q + k)
+                        .iter()
+                        .zip(band(mid * q + k))
+                        .all(|(a, b)| (a - b).abs() <= 1e-12)
+            })
+        };
+        let lo = (0..=mid).rev().take_while(|&m| regular(m)).last()?;
+        let hi = (mid..g).take_while(|&m| regular(m)).last()? + 1;
+        // A regular period's window: from its first band's start to its last band's end
+        // (inside the source, as every band is).
+        let first = (0..q).map(|k| off(mid, k)).min()?;
+        let window = (0..q).map(|k| off(mid, k) - first).max()? as usize + width;
+        let mut dense = vec![0.0; window * PERIOD_LANES];
+        for k in 0..q {
+            let shift = (off(mid, k) - first) as usize;
+            for (t, &w) in band(mid * q + k).iter().enumerate() {
+                dense[(shift + t) * PERIOD_LANES + k] = w;
+            }
+        }
+        Some(Self {
+            q,
+            p,
+            range: lo..hi,
+            first,
+            window,
+            dense,
+        })
+    }
+}
+
+fn gcd(a: usize, b: usize) -> usize {
+    if b == 0 { a } else { gcd(b, a % b) }
 }
 
 impl BlurAxis {
@@ -260,11 +356,13 @@ impl BlurAxis {
             start.push(s);
         }
         let w32 = w64.iter().map(|&w| w as f32).collect();
+        let periods = Periods::find(n_from, &start, &w64, width);
         Self {
             width,
             start,
             w64,
             w32,
+            periods,
         }
     }
 }
@@ -323,17 +421,39 @@ impl BlurredResample {
     fn x_pass<const W: usize>(&self, src: &[f64], tmp: &mut [f32]) {
         let (nf, nt) = (self.n_from, self.n_to);
         let w = if W == 0 { self.x.width } else { W };
-        for (row, t) in src.chunks_exact(nf).zip(tmp.chunks_exact_mut(nt)) {
-            for ((o, &s0), ws) in t
-                .iter_mut()
-                .zip(&self.x.start)
-                .zip(self.x.w64.chunks_exact(w))
-            {
-                let mut a = 0.0;
-                for (v, c) in row[s0..s0 + w].iter().zip(ws) {
-                    a += v * c;
+        let one = |row: &[f64], i: usize| -> f32 {
+            let s0 = self.x.start[i];
+            let mut a = 0.0;
+            for (v, c) in row[s0..s0 + w].iter().zip(&self.x.w64[i * w..(i + 1) * w]) {
+                a += v * c;
+            }
+            (a * 1e3) as f32
+        };
+        let Some(per) = &self.x.periods else {
+            for (row, t) in src.chunks_exact(nf).zip(tmp.chunks_exact_mut(nt)) {
+                for (i, o) in t.iter_mut().enumerate() {
+                    *o = one(row, i);
                 }
-                *o = (a * 1e3) as f32;
+            }
+            return;
+        };
+        let (q, regular) = (per.q, per.range.start * per.q..per.range.end * per.q);
+        for (row, t) in src.chunks_exact(nf).zip(tmp.chunks_exact_mut(nt)) {
+            for m in per.range.clone() {
+                let from = (m * per.p) as i64 + per.first;
+                let window = &row[from as usize..][..per.window];
+                let mut acc = [0.0f64; PERIOD_LANES];
+                for (&v, d) in window.iter().zip(per.dense.chunks_exact(PERIOD_LANES)) {
+                    for (a, &d) in acc.iter_mut().zip(d) {
+                        *a += d * v;
+                    }
+                }
+                for (o, a) in t[m * q..(m + 1) * q].iter_mut().zip(&acc) {
+                    *o = (a * 1e3) as f32;
+                }
+            }
+            for i in (0..regular.start).chain(regular.end..nt) {
+                t[i] = one(row, i);
             }
         }
     }
@@ -409,5 +529,52 @@ pub(super) fn add_blurred_box(
         for (o, v) in out[j * n + oc.start..][..ow].iter_mut().zip(&*sum) {
             *o += v;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::daimon::camera::gaussian_taps;
+
+    #[test]
+    fn the_periodic_pass_is_the_band_by_band_one() {
+        // 64 solver cells onto 224 pixels with the shipped one-pixel blur: seven outputs
+        // from two cells per period, all but the periods at the edges vectorized; the same
+        // sums as weighting each output's band on its own, to rounding.
+        let (from, to) = (
+            Grid::covering(0.024, 0.024, 64, 64),
+            Grid::covering(0.024, 0.024, 224, 224),
+        );
+        let op = BlurredResample::new(&Resample::new(&from, &to), &gaussian_taps(1.0));
+        let per =
+            op.x.periods
+                .as_ref()
+                .expect("the shipped grids are periodic");
+        assert_eq!((per.q, per.p), (7, 2));
+        assert!(
+            per.range.start <= 2 && per.range.end >= 30,
+            "{:?}",
+            per.range
+        );
+        let src: Vec<f64> = (0..64 * 64)
+            .map(|k| ((k * 7919 % 1000) as f64 - 500.0) * 1e-6)
+            .collect();
+        let (mut fast, mut plain) = (vec![0.0; 64 * 224], vec![0.0; 64 * 224]);
+        op.x_pass::<4>(&src, &mut fast);
+        let mut no_periods = BlurredResample::new(&Resample::new(&from, &to), &gaussian_taps(1.0));
+        no_periods.x.periods = None;
+        no_periods.x_pass::<0>(&src, &mut plain);
+        for (a, b) in fast.iter().zip(&plain) {
+            assert!((a - b).abs() <= 1e-6 * b.abs().max(1e-3), "{a} vs {b}");
+        }
+        // Other grids: periods too long for the lanes, or none at all.
+        let odd = Grid::covering(0.024, 0.024, 61, 61);
+        assert!(
+            BlurredResample::new(&Resample::new(&odd, &to), &gaussian_taps(1.0))
+                .x
+                .periods
+                .is_none()
+        );
     }
 }
