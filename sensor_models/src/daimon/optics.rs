@@ -214,28 +214,21 @@ impl Footprint {
     }
 }
 
-/// A mask grown by one cell in each direction.
+/// A mask grown by one cell in each direction (the eight neighbours): each row ORed with its
+/// neighbours' along x, then each with the rows above and below.
 fn dilate(mask: &[bool], nx: usize, ny: usize) -> Vec<bool> {
-    let mut out = mask.to_vec();
-    for j in 0..ny {
-        for i in 0..nx {
-            if mask[j * nx + i] {
-                for (dj, di) in [
-                    (-1i64, 0i64),
-                    (1, 0),
-                    (0, -1),
-                    (0, 1),
-                    (-1, -1),
-                    (-1, 1),
-                    (1, -1),
-                    (1, 1),
-                ] {
-                    let (y, x) = (j as i64 + dj, i as i64 + di);
-                    if y >= 0 && x >= 0 && (y as usize) < ny && (x as usize) < nx {
-                        out[y as usize * nx + x as usize] = true;
-                    }
-                }
-            }
+    let mut wide = vec![false; nx * ny];
+    for (src, dst) in mask.chunks_exact(nx).zip(wide.chunks_exact_mut(nx)) {
+        for (i, d) in dst.iter_mut().enumerate() {
+            *d = src[i.saturating_sub(1)] | src[i] | src[(i + 1).min(nx - 1)];
+        }
+    }
+    let mut out = vec![false; nx * ny];
+    for (j, dst) in out.chunks_exact_mut(nx).enumerate() {
+        let row = |j: usize| &wide[j * nx..(j + 1) * nx];
+        let (above, here, below) = (row(j.saturating_sub(1)), row(j), row((j + 1).min(ny - 1)));
+        for (((d, &a), &h), &b) in dst.iter_mut().zip(above).zip(here).zip(below) {
+            *d = a | h | b;
         }
     }
     out
