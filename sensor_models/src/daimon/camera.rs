@@ -48,17 +48,13 @@ pub(super) fn weighted_sum<'a>(
     let start = |t: f32, v: f32| if from_zero { 0.0 + t * v } else { t * v };
     let full = n - n % LANES;
     for (b, o) in out[..full].chunks_exact_mut(LANES).enumerate() {
-        let i = b * LANES;
-        let mut acc = [0.0f32; LANES];
-        for (a, &v) in acc.iter_mut().zip(&first[i..i + LANES]) {
-            *a = start(taps[0], v);
-        }
-        for (k, &t) in taps.iter().enumerate().skip(1) {
-            for (a, &v) in acc.iter_mut().zip(&src(k)[i..i + LANES]) {
-                *a += t * v;
-            }
-        }
-        o.copy_from_slice(&acc);
+        sum_block(taps, &src, b * LANES, from_zero, o);
+    }
+    // The last outputs as one more block ending at the line's end, overlapping the one
+    // before: the outputs both compute come out the same, summed the same way.
+    if full < n && n >= LANES {
+        sum_block(taps, &src, n - LANES, from_zero, &mut out[n - LANES..]);
+        return;
     }
     for i in full..n {
         let mut a = start(taps[0], first[i]);
@@ -67,6 +63,31 @@ pub(super) fn weighted_sum<'a>(
         }
         out[i] = a;
     }
+}
+
+/// Outputs `i .. i + LANES` of [`weighted_sum`] into `o`.
+#[inline(always)]
+fn sum_block<'a>(
+    taps: &[f32],
+    src: &impl Fn(usize) -> &'a [f32],
+    i: usize,
+    from_zero: bool,
+    o: &mut [f32],
+) {
+    let mut acc = [0.0f32; LANES];
+    for (a, &v) in acc.iter_mut().zip(&src(0)[i..i + LANES]) {
+        *a = if from_zero {
+            0.0 + taps[0] * v
+        } else {
+            taps[0] * v
+        };
+    }
+    for (k, &t) in taps.iter().enumerate().skip(1) {
+        for (a, &v) in acc.iter_mut().zip(&src(k)[i..i + LANES]) {
+            *a += t * v;
+        }
+    }
+    o.copy_from_slice(&acc);
 }
 
 /// `out[i] = sum_k taps[k] * line[i + k]` for every `i` of `out` ("valid" correlation),
