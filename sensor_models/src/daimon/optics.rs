@@ -159,9 +159,11 @@ impl Footprint {
             a..b.max(a)
         };
         let (mut i0, mut i1, mut j0, mut j1) = (coarse.nx, 0, coarse.ny, 0);
-        for (k, _) in touching.iter().enumerate().filter(|(_, t)| **t) {
-            let (i, j) = (k % coarse.nx, k / coarse.nx);
-            (i0, i1, j0, j1) = (i0.min(i), i1.max(i), j0.min(j), j1.max(j));
+        for (j, row) in touching.chunks_exact(coarse.nx).enumerate() {
+            if let (Some(a), Some(b)) = (row.iter().position(|&t| t), row.iter().rposition(|&t| t))
+            {
+                (i0, i1, j0, j1) = (i0.min(a), i1.max(b), j0.min(j), j1.max(j));
+            }
         }
         let (rows, cols) = if i0 > i1 {
             (0..0, 0..0)

@@ -58,6 +58,10 @@ pub(super) struct ConvScratch {
     pub(super) spec: Vec<Complex64>,
     /// The product spectrum, column-major.
     pub(super) acc: Vec<Complex64>,
+    /// The loads' spectra of a whole-grid displacement.
+    pub(super) loads: Vec<Vec<Complex64>>,
+    /// Its fields' product spectra.
+    pub(super) products: Vec<Vec<Complex64>>,
     real: Vec<f64>,
     half: Vec<Complex64>,
     fft: Vec<Complex64>,
@@ -155,140 +159,74 @@ impl ConvPlan {
         self.col_fwd.process_with_scratch(&mut s.spec, &mut s.fft);
     }
 
-    /// Sets `acc` to the sum of `spectrum(kernel) * load * factor` over the
-    /// `(kernel, factor, load spectrum)` of `terms`, summed in order from zero (compiled for
-    /// AVX2 too; three terms, the general displacement's, in one pass over the spectra).
-    pub(super) fn multiply(&self, terms: &[(usize, f64, &[Complex64])], acc: &mut Vec<Complex64>) {
-        acc.resize(terms[0].2.len(), Complex64::default());
+    /// For each field `f`, sets `outs[f]` to the sum of `spectrum(kernel) * loads[load] *
+    /// factor` over its `(kernel, factor, load)` terms, summed in order from zero: all the
+    /// fields in one pass over the spectra, so each load's spectrum is read once rather than
+    /// once per field (compiled for AVX2 too).
+    pub(super) fn multiply_fields<const F: usize, const T: usize>(
+        &self,
+        fields: &[[(usize, f64, usize); T]; F],
+        loads: &[&[Complex64]],
+        outs: &mut [Vec<Complex64>; F],
+    ) {
+        let n = loads[0].len();
+        for o in outs.iter_mut() {
+            o.resize(n, Complex64::default());
+        }
+        let terms = fields.map(|ts| ts.map(|(k, f, l)| (&self.kernel(k)[..n], f, &loads[l][..n])));
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2, checked just above.
-            return unsafe { self.multiply_avx2(terms, acc) };
+            return unsafe { multiply_fields_avx2(&terms, outs) };
         }
-        self.multiply_generic(terms, acc)
+        multiply_fields_generic(&terms, outs)
     }
 
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn multiply_avx2(&self, terms: &[(usize, f64, &[Complex64])], acc: &mut [Complex64]) {
-        self.multiply_generic(terms, acc)
-    }
-
-    #[inline(always)]
-    fn multiply_generic(&self, terms: &[(usize, f64, &[Complex64])], acc: &mut [Complex64]) {
-        if let &[(k0, f0, v0), (k1, f1, v1), (k2, f2, v2)] = terms {
-            let (k0, k1, k2) = (self.kernel(k0), self.kernel(k1), self.kernel(k2));
-            let kernels = k0.iter().zip(k1).zip(k2);
-            let loads = v0.iter().zip(v1).zip(v2);
-            for (a, (((&k0, &k1), &k2), ((&v0, &v1), &v2))) in
-                acc.iter_mut().zip(kernels.zip(loads))
-            {
-                let mut sum = Complex64::default();
-                sum += k0 * v0 * f0;
-                sum += k1 * v1 * f1;
-                sum += k2 * v2 * f2;
-                *a = sum;
-            }
-            return;
-        }
-        acc.fill(Complex64::default());
-        for &(kernel, factor, spec) in terms {
-            let k = self.kernel(kernel);
-            for ((a, k), v) in acc.iter_mut().zip(k).zip(spec) {
-                *a += k * v * factor;
-            }
-        }
-    }
-
-    /// Sets `acc` to `load * sum(factor * spectrum(kernel))` over the `(kernel, factor)` of
-    /// `terms`, all on the one `load` spectrum: the kernels combined first, then one complex
-    /// product per frequency, in one pass over the spectra (compiled for AVX2 too, as the
-    /// camera is).
-    pub(super) fn multiply_one(
+    /// For each field `f`, sets `outs[f]` to `load * sum(factor * spectrum(kernel))` over its
+    /// `(kernel, factor)` terms: the kernels combined first, then one complex product per
+    /// frequency, all the fields in one pass over the spectra (compiled for AVX2 too).
+    pub(super) fn multiply_one_fields<const F: usize, const T: usize>(
         &self,
-        terms: &[(usize, f64)],
+        fields: &[[(usize, f64); T]; F],
         load: &[Complex64],
-        acc: &mut Vec<Complex64>,
+        outs: &mut [Vec<Complex64>; F],
     ) {
-        acc.resize(load.len(), Complex64::default());
+        let n = load.len();
+        for o in outs.iter_mut() {
+            o.resize(n, Complex64::default());
+        }
+        let terms = fields.map(|ts| ts.map(|(k, f)| (&self.kernel(k)[..n], f)));
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2, checked just above.
-            return unsafe { self.multiply_one_avx2(terms, Some(load), acc) };
+            return unsafe { multiply_one_fields_avx2(&terms, load, outs) };
         }
-        self.multiply_one_generic(terms, Some(load), acc)
+        multiply_one_fields_generic(&terms, load, outs)
     }
 
-    /// [`ConvPlan::multiply_one`] with the product written over the load spectrum `spec`.
-    pub(super) fn multiply_in_place(&self, terms: &[(usize, f64)], spec: &mut [Complex64]) {
+    /// `spec = spectrum(kernel) * spec`: a load spectrum multiplied in place (compiled for
+    /// AVX2 too).
+    pub(super) fn multiply_in_place(&self, kernel: usize, spec: &mut [Complex64]) {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2, checked just above.
-            return unsafe { self.multiply_one_avx2(terms, None, spec) };
+            return unsafe { self.multiply_in_place_avx2(kernel, spec) };
         }
-        self.multiply_one_generic(terms, None, spec)
+        self.multiply_in_place_generic(kernel, spec)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn multiply_one_avx2(
-        &self,
-        terms: &[(usize, f64)],
-        load: Option<&[Complex64]>,
-        acc: &mut [Complex64],
-    ) {
-        self.multiply_one_generic(terms, load, acc)
+    fn multiply_in_place_avx2(&self, kernel: usize, spec: &mut [Complex64]) {
+        self.multiply_in_place_generic(kernel, spec)
     }
 
-    /// `acc = load * sum(factor * kernel)` per frequency, with `load` the old `acc` when
-    /// `None`: the kernel terms summed in order from the first, then one complex product.
     #[inline(always)]
-    fn multiply_one_generic(
-        &self,
-        terms: &[(usize, f64)],
-        load: Option<&[Complex64]>,
-        acc: &mut [Complex64],
-    ) {
-        let product = |a: &mut Complex64, k: Complex64, v: Complex64| {
+    fn multiply_in_place_generic(&self, kernel: usize, spec: &mut [Complex64]) {
+        for (v, &k) in spec.iter_mut().zip(self.kernel(kernel)) {
             let mut x = k;
-            x *= v;
-            *a = x;
-        };
-        match (terms, load) {
-            (&[(k0, f0)], Some(load)) => {
-                for ((a, &k), &v) in acc.iter_mut().zip(self.kernel(k0)).zip(load) {
-                    product(a, k * f0, v);
-                }
-            }
-            (&[(k0, f0)], None) => {
-                for (a, &k) in acc.iter_mut().zip(self.kernel(k0)) {
-                    let v = *a;
-                    product(a, k * f0, v);
-                }
-            }
-            (&[(k0, f0), (k1, f1), (k2, f2)], Some(load)) => {
-                let (k0, k1, k2) = (self.kernel(k0), self.kernel(k1), self.kernel(k2));
-                for ((((a, &k0), &k1), &k2), &v) in acc.iter_mut().zip(k0).zip(k1).zip(k2).zip(load)
-                {
-                    let mut k = k0 * f0;
-                    k += k1 * f1;
-                    k += k2 * f2;
-                    product(a, k, v);
-                }
-            }
-            _ => {
-                let (k0, f0) = (self.kernel(terms[0].0), terms[0].1);
-                let mut sum: Vec<Complex64> = k0.iter().map(|&k| k * f0).collect();
-                for &(kernel, factor) in &terms[1..] {
-                    for (a, &k) in sum.iter_mut().zip(self.kernel(kernel)) {
-                        *a += k * factor;
-                    }
-                }
-                for (i, (a, k)) in acc.iter_mut().zip(sum).enumerate() {
-                    let v = load.map_or(*a, |l| l[i]);
-                    product(a, k, v);
-                }
-            }
+            x *= *v;
+            *v = x;
         }
     }
 
@@ -324,6 +262,63 @@ impl ConvPlan {
             for (o, v) in out[j * cols..(j + 1) * cols].iter_mut().zip(&s.real) {
                 *o = v * scale;
             }
+        }
+    }
+}
+
+/// A field's terms for [`ConvPlan::multiply_fields`]: kernel spectrum, factor, load spectrum.
+type Terms<'a, const T: usize> = [(&'a [Complex64], f64, &'a [Complex64]); T];
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn multiply_fields_avx2<const F: usize, const T: usize>(
+    terms: &[Terms<'_, T>; F],
+    outs: &mut [Vec<Complex64>; F],
+) {
+    multiply_fields_generic(terms, outs)
+}
+
+#[inline(always)]
+fn multiply_fields_generic<const F: usize, const T: usize>(
+    terms: &[Terms<'_, T>; F],
+    outs: &mut [Vec<Complex64>; F],
+) {
+    let n = outs.first().map_or(0, Vec::len);
+    for j in 0..n {
+        for (o, ts) in outs.iter_mut().zip(terms) {
+            let mut sum = Complex64::default();
+            for &(k, f, v) in ts {
+                sum += k[j] * v[j] * f;
+            }
+            o[j] = sum;
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn multiply_one_fields_avx2<const F: usize, const T: usize>(
+    terms: &[[(&[Complex64], f64); T]; F],
+    load: &[Complex64],
+    outs: &mut [Vec<Complex64>; F],
+) {
+    multiply_one_fields_generic(terms, load, outs)
+}
+
+#[inline(always)]
+fn multiply_one_fields_generic<const F: usize, const T: usize>(
+    terms: &[[(&[Complex64], f64); T]; F],
+    load: &[Complex64],
+    outs: &mut [Vec<Complex64>; F],
+) {
+    for (j, &v) in load.iter().enumerate() {
+        for (o, ts) in outs.iter_mut().zip(terms) {
+            let mut k = ts[0].0[j] * ts[0].1;
+            for &(kernel, f) in &ts[1..] {
+                k += kernel[j] * f;
+            }
+            k *= v;
+            o[j] = k;
         }
     }
 }

@@ -317,38 +317,53 @@ impl HalfSpace {
 
     /// For each term list of `fields`, the inverse transform of `sum_k kernel_k * factor_k *
     /// load_k` on the whole grid (a term is `(kernel, factor, index into loads)`). Each load
-    /// is transformed once, over its rows with non-zero values, and serves every field.
-    fn combine<const F: usize>(
+    /// is transformed once, over its rows with non-zero values, and serves every field; the
+    /// fields' spectra are formed in one pass over them.
+    fn combine<const F: usize, const T: usize>(
         &self,
         loads: &[&[f64]],
-        fields: [&[(usize, f64, usize)]; F],
+        fields: [[(usize, f64, usize); T]; F],
     ) -> [Vec<f64>; F] {
         let plan = self.plans.full();
-        let (nx, ny) = (self.grid.nx, self.grid.ny);
+        let nx = self.grid.nx;
         with_scratch(|s| {
-            let spectra: Vec<_> = loads
-                .iter()
-                .map(|f| {
-                    plan.forward(f, nx, nonzero_rows(f, nx), s);
-                    s.spec.clone()
-                })
-                .collect();
-            fields.map(|terms| {
-                let terms: Vec<_> = terms
-                    .iter()
-                    .map(|&(k, factor, load)| (k, factor, spectra[load].as_slice()))
-                    .collect();
-                plan.multiply(&terms, &mut s.acc);
-                let mut out = vec![0.0; nx * ny];
-                plan.inverse(ny, nx, &mut out, s);
-                out
-            })
+            let mut spectra = std::mem::take(&mut s.loads);
+            spectra.resize_with(loads.len().max(spectra.len()), Vec::new);
+            for (f, spectrum) in loads.iter().zip(spectra.iter_mut()) {
+                plan.forward(f, nx, nonzero_rows(f, nx), s);
+                std::mem::swap(&mut s.spec, spectrum);
+            }
+            let views: Vec<&[_]> = spectra.iter().map(Vec::as_slice).collect();
+            let mut products = take_products::<F>(s);
+            plan.multiply_fields(&fields, &views, &mut products);
+            let out = self.inverse_all(&plan, &mut products, s);
+            s.products = products.into();
+            s.loads = spectra;
+            out
+        })
+    }
+
+    /// The fields of the product spectra `products` on the whole grid (each is consumed by
+    /// its inverse transform).
+    fn inverse_all<const F: usize>(
+        &self,
+        plan: &conv::ConvPlan,
+        products: &mut [Vec<rustfft::num_complex::Complex64>; F],
+        s: &mut ConvScratch,
+    ) -> [Vec<f64>; F] {
+        let (nx, ny) = (self.grid.nx, self.grid.ny);
+        std::array::from_fn(|f| {
+            std::mem::swap(&mut s.acc, &mut products[f]);
+            let mut out = vec![0.0; nx * ny];
+            plan.inverse(ny, nx, &mut out, s);
+            std::mem::swap(&mut s.acc, &mut products[f]);
+            out
         })
     }
 
     /// Normal displacement (m, into the solid) under the pressure field `p` (Pa).
     pub fn normal_displacement(&self, p: &[f64]) -> Vec<f64> {
-        let [uz] = self.combine(&[p], [&[(0, 1.0, 0)]]);
+        let [uz] = self.combine(&[p], [[(0, 1.0, 0)]]);
         uz
     }
 
@@ -364,9 +379,9 @@ impl HalfSpace {
         let [uz, ux, uy] = self.combine(
             &[p, qx, qy],
             [
-                &[(0, 1.0, 0), (4, -1.0, 1), (5, -1.0, 2)],
-                &[(1, 1.0, 1), (3, 1.0, 2), (4, 1.0, 0)],
-                &[(2, 1.0, 2), (3, 1.0, 1), (5, 1.0, 0)],
+                [(0, 1.0, 0), (4, -1.0, 1), (5, -1.0, 2)],
+                [(1, 1.0, 1), (3, 1.0, 2), (4, 1.0, 0)],
+                [(2, 1.0, 2), (3, 1.0, 1), (5, 1.0, 0)],
             ],
         );
         SurfaceDisplacement { uz, ux, uy }
@@ -386,27 +401,31 @@ impl HalfSpace {
         traction_per_pressure: [f64; 2],
     ) -> SurfaceDisplacement {
         let plan = self.plans.full();
-        let (nx, ny) = (self.grid.nx, self.grid.ny);
+        let nx = self.grid.nx;
         let [cx, cy] = traction_per_pressure;
         with_scratch(|s| {
             plan.forward(p, nx, nonzero_rows(p, nx), s);
-            let spec = std::mem::take(&mut s.spec);
-            let mut field = |terms: &[(usize, f64)]| {
-                plan.multiply_one(terms, &spec, &mut s.acc);
-                let mut out = vec![0.0; nx * ny];
-                plan.inverse(ny, nx, &mut out, s);
-                out
-            };
             // The kernel combinations of `displacement`, with qx = cx p and qy = cy p.
-            let disp = SurfaceDisplacement {
-                uz: field(&[(0, 1.0), (4, -cx), (5, -cy)]),
-                ux: field(&[(1, cx), (3, cy), (4, 1.0)]),
-                uy: field(&[(2, cy), (3, cx), (5, 1.0)]),
-            };
-            s.spec = spec;
-            disp
+            let fields = [
+                [(0, 1.0), (4, -cx), (5, -cy)],
+                [(1, cx), (3, cy), (4, 1.0)],
+                [(2, cy), (3, cx), (5, 1.0)],
+            ];
+            let mut products = take_products::<3>(s);
+            plan.multiply_one_fields(&fields, &s.spec, &mut products);
+            let [uz, ux, uy] = self.inverse_all(&plan, &mut products, s);
+            s.products = products.into();
+            SurfaceDisplacement { uz, ux, uy }
         })
     }
+}
+
+/// The scratch's product spectra, `F` of them, taken out of it (put back as `s.products`).
+fn take_products<const F: usize>(s: &mut ConvScratch) -> [Vec<rustfft::num_complex::Complex64>; F] {
+    let mut held = std::mem::take(&mut s.products);
+    held.resize_with(F.max(held.len()), Vec::new);
+    let mut held = held.into_iter();
+    std::array::from_fn(|_| held.next().unwrap_or_default())
 }
 
 thread_local! {

@@ -85,13 +85,17 @@ impl HalfSpace {
         let (approach, p, iterations) = with_scratch(|s| {
             let conv = |field: &[f64], out: &mut [f64]| {
                 plan.forward(field, bx, nonzero_rows(field, bx), s);
-                plan.multiply_in_place(&[(0, 1.0)], &mut s.spec);
+                plan.multiply_in_place(0, &mut s.spec);
                 std::mem::swap(&mut s.spec, &mut s.acc);
                 plan.inverse(by, bx, out, s);
             };
-            let kernel = self.plans.window_kernel(bx, by);
-            let sparse =
-                |delta: &[(usize, f64)], out: &mut [f64]| add_kernels(&kernel, bx, by, delta, out);
+            // The window's kernel at every offset, laid out on the first direct sum (a
+            // solve whose steps never take one does without it).
+            let kernel = std::cell::OnceCell::new();
+            let sparse = |delta: &[(usize, f64)], out: &mut [f64]| {
+                let kernel = kernel.get_or_init(|| self.plans.window_kernel(bx, by));
+                add_kernels(kernel, bx, by, delta, out)
+            };
             // A transform of the window costs about as much as adding the kernels of 8 cells
             // per cell of its padded buffer over the window (measured on the shipped grid).
             let budget = 8 * plan.cells() / window.len();
