@@ -16,25 +16,25 @@
 //! correlated depth and shear errors, and depth quantization.
 //!
 //! Cost (`examples/daimon_frames.rs` times it, `DAIMON_STAGES=1` stage by stage): a frame
-//! without contact is the camera's noise alone, about a third of a millisecond on one core:
-//! some 48,000 standard normal draws for three 127 x 127 white fields (the ziggurat's common
-//! case inline, on words read from the stream a block at a time; generating the words is
-//! some 40 % of it), their separable blur and bilinear interpolation into three correlated
-//! fields, then the quantization and the interleaving into the image (together some 30 % of
-//! a frame with contact). Contact adds, in shares of the cylinder's frame (the costliest of
-//! the benchmark contacts): the contact solve (37 %), whose 10-15 iterations each transform
-//! the conjugate direction on the FFT box over the indentor's footprint, while the
-//! displacement of the next pressure follows by linearity from the two of the iteration
-//! plus a direct sum over the few cells the step cut off or brought in (a transform only
-//! while the contact is still settling); the camera's blur of the three fields (12 %); the
-//! whole grid's displacement, one real-to-complex transform of the pressure and one inverse
-//! per field (11 %); the resampling to 224 x 224 and the re-clamp to the indentor's relief,
-//! traced a row at a time (10 %). The
+//! without contact is the camera's noise alone, about a fifth of a millisecond on one core:
+//! some 22,000 standard normal draws for three 86 x 86 white fields on a lattice 3 px coarse
+//! (the ziggurat's common case inline, on words read from the stream a block at a time), their
+//! separable blur and bilinear interpolation into three correlated fields, then the
+//! quantization and the interleaving into the image. Contact adds, in shares of the flat
+//! square's frame (a time profile; docs/speed.md): the contact solve (30 %), whose 10
+//! iterations each transform the conjugate direction on the FFT box over the indentor's
+//! footprint, while the displacement of the next pressure follows by linearity from the two
+//! of the iteration plus a direct sum over the few cells the step cut off or brought in (a
+//! transform only while the contact is still settling); the optics (27 %, `optics.rs`): the
+//! solver grid's three fields resampled and blurred into the 224 x 224 image as one separable
+//! operator, the indentor's relief traced over the contact and the depth it raises the gel
+//! by blurred over its own box; the whole grid's displacement (17 %), one real-to-complex
+//! transform per load, every field's spectrum in one pass and one inverse per field. The
 //! convolutions are vectorized, and compiled for AVX2 where the CPU has it. The arithmetic
-//! is the straightforward path's up to the rounding of the transforms and of the linear
-//! update, which a test (`tests.rs`, against `reference.rs`) pins to well within the
-//! quantization step; the camera's blur, noise and quantization are the reference's to the
-//! bit.
+//! is the straightforward path's up to the rounding of the transforms, of the linear update
+//! and of the optics' order, which tests (`tests.rs`, against `reference.rs` and the public
+//! `image(field(..))`) pin to well within the quantization step; the camera's noise and
+//! quantization are the reference's to the bit.
 
 use std::path::Path;
 
