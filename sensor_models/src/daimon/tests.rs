@@ -560,6 +560,30 @@ fn observe_is_image_of_field() {
     }
 }
 
+#[test]
+fn observe_is_image_of_field_on_other_grids_and_blurs() {
+    // The one-operator optics on solver grids without a period the vectorized pass takes (61
+    // cells; 48 cells, 3 onto 14 pixels) or with another one (128 cells, 4 onto 7 pixels), and
+    // with no blur or a wide one: the same frame as resampling, clamping, then blurring.
+    let contacts = agreement_contacts();
+    for (cells, blur) in [(61, 1.0), (48, 0.0), (48, 2.5), (128, 1.0)] {
+        let mut p = DaimonParams::builtin();
+        p.solver_cells = cells;
+        p.blur_px = blur;
+        let m = Daimon::new(p);
+        let step = m.params().depth_step_mm as f32;
+        for (name, c) in contacts.iter().take(5) {
+            let mut a = ChaCha8Rng::seed_from_u64(9);
+            let mut b = ChaCha8Rng::seed_from_u64(9);
+            let Observation::Daimon(o) = m.observe(c, &mut a) else {
+                unreachable!()
+            };
+            let label = format!("{name}, {cells} cells, blur {blur} px");
+            assert_same_observation(&label, &o, &m.image(&m.field(c), &mut b), step);
+        }
+    }
+}
+
 /// Two observations of one contact from the same noise stream, computed in another order:
 /// the shear to f32 rounding, the depth to at most one quantization `step` (mm), and that
 /// only on the few pixels where the two roundings fall on opposite sides of a step's
