@@ -12,6 +12,7 @@
 
 #![warn(missing_docs)]
 
+pub mod alloc;
 pub mod assets;
 pub mod cli;
 pub mod config;
