@@ -131,7 +131,6 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    tactx::alloc::keep_freed_memory();
     let result = match Cli::parse().command {
         Command::Probe(args) => cli::probe::run(args),
         Command::Grasp(args) => cli::data::grasp(args),
