@@ -200,12 +200,7 @@ impl Daimon {
 
     /// The 224 x 224 output grid over the sensing area.
     pub fn output_grid(&self) -> Grid {
-        Grid::covering(
-            self.params.width,
-            self.params.width,
-            DAIMON_SIZE,
-            DAIMON_SIZE,
-        )
+        self.resample.to()
     }
 
     /// The contact's pressure and approach on the solver grid, and the solve's iterations.

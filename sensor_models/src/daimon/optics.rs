@@ -52,6 +52,11 @@ impl Resample {
         }
     }
 
+    /// The grid it resamples onto.
+    pub(super) fn to(&self) -> Grid {
+        self.to
+    }
+
     /// `v` (on `from`) resampled onto `to`: each source row interpolated along x once, then
     /// adjacent rows blended (the same products and sums as interpolating pixel by pixel).
     pub(super) fn apply(&self, v: &[f64], along_x: &mut Vec<f64>, out: &mut Vec<f64>) {
@@ -237,18 +242,13 @@ fn dilate(mask: &[bool], nx: usize, ny: usize) -> Vec<bool> {
 }
 
 /// One axis of the bilinear resampling followed by the blur (edges clamped), as one banded
-/// matrix: output `i` is `sum_t weights[i][t] * source[start[i] + t]`, `width` weights each
-/// (the band padded with zeros to the widest).
+/// matrix: output `i` is `sum_t weights[i * width + t] * source[start[i] + t]`, `width`
+/// weights each (the band padded with zeros to the widest).
 #[derive(Debug)]
 pub(super) struct BlurAxis {
     width: usize,
     start: Vec<usize>,
-    /// `n_to x width`, for the pass over the solver grid's values (f64, m).
-    w64: Vec<f64>,
-    /// The same, for the pass over the first pass's output (f32, mm).
-    w32: Vec<f32>,
-    /// The outputs whose bands repeat with the grids' common period, if any.
-    periods: Option<Periods>,
+    weights: Vec<f64>,
 }
 
 /// Outputs `m q .. (m + 1) q` for `m` in `range` take the same weights, from sources shifted
@@ -271,11 +271,11 @@ struct Periods {
 const PERIOD_LANES: usize = 8;
 
 impl Periods {
-    /// The periodic part of the bands (`start`, `w64`, `width` per output), if the period
+    /// The periodic part of the bands (`start`, `weights`, `width` per output), if the period
     /// fits [`PERIOD_LANES`]: the longest run of periods whose bands equal those of the
     /// middle period, shifted, to 1e-12 (the resampling positions are periodic up to
     /// rounding).
-    fn find(n_from: usize, start: &[usize], w64: &[f64], width: usize) -> Option<Self> {
+    fn find(n_from: usize, start: &[usize], weights: &[f64], width: usize) -> Option<Self> {
         let n_to = start.len();
         let g = gcd(n_from, n_to);
         let (q, p) = (n_to / g, n_from / g);
@@ -284,7 +284,7 @@ impl Periods {
         }
         let mid = g / 2;
         let off = |m: usize, k: usize| start[m * q + k] as i64 - (m * p) as i64;
-        let band = |i: usize| &w64[i * width..(i + 1) * width];
+        let band = |i: usize| &weights[i * width..(i + 1) * width];
         let regular = |m: usize| {
             (0..q).all(|k| {
                 off(m, k) == off(mid, k)
@@ -344,20 +344,16 @@ impl BlurAxis {
             .collect();
         let width = bands.iter().map(|(_, w)| w.len()).max().unwrap_or(1);
         let mut start = Vec::with_capacity(n_to);
-        let mut w64 = vec![0.0; n_to * width];
-        for ((first, band), w) in bands.iter().zip(w64.chunks_exact_mut(width)) {
+        let mut weights = vec![0.0; n_to * width];
+        for ((first, band), w) in bands.iter().zip(weights.chunks_exact_mut(width)) {
             let s = (*first).min(n_from - width);
             w[first - s..][..band.len()].copy_from_slice(band);
             start.push(s);
         }
-        let w32 = w64.iter().map(|&w| w as f32).collect();
-        let periods = Periods::find(n_from, &start, &w64, width);
         Self {
             width,
             start,
-            w64,
-            w32,
-            periods,
+            weights,
         }
     }
 }
@@ -366,18 +362,28 @@ impl BlurAxis {
 /// separable operator ([`BlurAxis`] along x and y).
 #[derive(Debug)]
 pub(super) struct BlurredResample {
+    /// Along x, over the solver grid's values (f64, m).
     x: BlurAxis,
+    /// The outputs along x whose bands repeat with the grids' common period, if any.
+    x_periods: Option<Periods>,
+    /// Along y, over the pass along x's output: the rows' starts, width and weights (f32).
     y: BlurAxis,
+    y_weights: Vec<f32>,
     n_from: usize,
     n_to: usize,
 }
 
 impl BlurredResample {
     pub(super) fn new(resample: &Resample, taps: &[f32]) -> Self {
+        let n_from = resample.from.nx;
+        let x = BlurAxis::new(&resample.cols, n_from, taps);
+        let y = BlurAxis::new(&resample.rows, resample.from.ny, taps);
         Self {
-            x: BlurAxis::new(&resample.cols, resample.from.nx, taps),
-            y: BlurAxis::new(&resample.rows, resample.from.ny, taps),
-            n_from: resample.from.nx,
+            x_periods: Periods::find(n_from, &x.start, &x.weights, x.width),
+            y_weights: y.weights.iter().map(|&w| w as f32).collect(),
+            x,
+            y,
+            n_from,
             n_to: resample.to.nx,
         }
     }
@@ -402,14 +408,12 @@ impl BlurredResample {
         for ((o, &s0), ws) in out
             .chunks_exact_mut(nt)
             .zip(&self.y.start)
-            .zip(self.y.w32.chunks_exact(w))
+            .zip(self.y_weights.chunks_exact(w))
         {
             weighted_sum(ws, |t| &tmp[(s0 + t) * nt..][..nt], o, false);
         }
     }
-}
 
-impl BlurredResample {
     /// The pass along x, `W` weights per output (0: `self.x.width`, not known at compile
     /// time), from the solver grid's rows (m) into `tmp` (mm).
     #[inline(always)]
@@ -419,12 +423,15 @@ impl BlurredResample {
         let one = |row: &[f64], i: usize| -> f32 {
             let s0 = self.x.start[i];
             let mut a = 0.0;
-            for (v, c) in row[s0..s0 + w].iter().zip(&self.x.w64[i * w..(i + 1) * w]) {
+            for (v, c) in row[s0..s0 + w]
+                .iter()
+                .zip(&self.x.weights[i * w..(i + 1) * w])
+            {
                 a += v * c;
             }
             (a * 1e3) as f32
         };
-        let Some(per) = &self.x.periods else {
+        let Some(per) = &self.x_periods else {
             for (row, t) in src.chunks_exact(nf).zip(tmp.chunks_exact_mut(nt)) {
                 for (i, o) in t.iter_mut().enumerate() {
                     *o = one(row, i);
@@ -542,10 +549,10 @@ mod tests {
             Grid::covering(0.024, 0.024, 224, 224),
         );
         let op = BlurredResample::new(&Resample::new(&from, &to), &gaussian_taps(1.0));
-        let per =
-            op.x.periods
-                .as_ref()
-                .expect("the shipped grids are periodic");
+        let per = op
+            .x_periods
+            .as_ref()
+            .expect("the shipped grids are periodic");
         assert_eq!((per.q, per.p), (7, 2));
         assert!(
             per.range.start <= 2 && per.range.end >= 30,
@@ -558,7 +565,7 @@ mod tests {
         let (mut fast, mut plain) = (vec![0.0; 64 * 224], vec![0.0; 64 * 224]);
         op.x_pass::<4>(&src, &mut fast);
         let mut no_periods = BlurredResample::new(&Resample::new(&from, &to), &gaussian_taps(1.0));
-        no_periods.x.periods = None;
+        no_periods.x_periods = None;
         no_periods.x_pass::<0>(&src, &mut plain);
         for (a, b) in fast.iter().zip(&plain) {
             assert!((a - b).abs() <= 1e-6 * b.abs().max(1e-3), "{a} vs {b}");
@@ -567,8 +574,7 @@ mod tests {
         let odd = Grid::covering(0.024, 0.024, 61, 61);
         assert!(
             BlurredResample::new(&Resample::new(&odd, &to), &gaussian_taps(1.0))
-                .x
-                .periods
+                .x_periods
                 .is_none()
         );
     }

@@ -201,7 +201,8 @@ fn polonsky_keer(
         g_old_norm = g_norm.max(1e-300);
         (ops.conv)(&t, &mut r);
         let rmean = sum_over(&active, |i| r[i]) / active.len().max(1) as f64;
-        let (num, den) = sum2_over(&active, |i| (g[i] * t[i], (r[i] - rmean) * t[i]));
+        let num = sum_over(&active, |i| g[i] * t[i]);
+        let den = sum_over(&active, |i| (r[i] - rmean) * t[i]);
         let tau = if den.abs() > 0.0 { num / den } else { 0.0 };
         let mut overlap = false;
         delta.clear();
@@ -278,26 +279,6 @@ fn sum_over(cells: &[usize], f: impl Fn(usize) -> f64) -> f64 {
         *a += f(i);
     }
     (acc[0] + acc[1]) + (acc[2] + acc[3])
-}
-
-/// The two sums of `f(i)` over `cells` in one pass, each as [`sum_over`] sums it.
-#[inline(always)]
-fn sum2_over(cells: &[usize], f: impl Fn(usize) -> (f64, f64)) -> (f64, f64) {
-    let (mut a, mut b) = ([0.0f64; 4], [0.0f64; 4]);
-    let mut blocks = cells.chunks_exact(4);
-    for block in &mut blocks {
-        for ((a, b), &i) in a.iter_mut().zip(b.iter_mut()).zip(block) {
-            let (x, y) = f(i);
-            *a += x;
-            *b += y;
-        }
-    }
-    for ((a, b), &i) in a.iter_mut().zip(b.iter_mut()).zip(blocks.remainder()) {
-        let (x, y) = f(i);
-        *a += x;
-        *b += y;
-    }
-    ((a[0] + a[1]) + (a[2] + a[3]), (b[0] + b[1]) + (b[2] + b[3]))
 }
 
 /// The iteration's starting pressure: the contact of a Winkler bed whose springs are as stiff
